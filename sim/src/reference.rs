@@ -36,8 +36,8 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::geometry::{Pose2, Vec2, wrap_angle};
 use crate::scenario::{
-    Agent, Building, Ego, Footprint, Furniture, FurnitureKind, Parked, PhysicsConfig, Scenario,
-    SpeedProfile, Stop, TruthConfig, World,
+    Agent, Behaviour, Building, Ego, Footprint, Furniture, FurnitureKind, Parked, PhysicsConfig,
+    Scenario, SpeedProfile, Stop, TruthConfig, World,
 };
 use crate::sensor::SensorConfig;
 
@@ -122,10 +122,14 @@ pub fn reference_city(seed: u64) -> Scenario {
             buildings,
             furniture,
             parked,
+            traffic_lights: Vec::new(),
         },
         agents,
         truth: TruthConfig::default(),
         physics: PhysicsConfig::default(),
+        behaviours: Default::default(),
+        params: Default::default(),
+        expect: Vec::new(),
     }
 }
 
@@ -479,6 +483,9 @@ fn cars_and_bikes(rng: &mut ChaCha8Rng, agents: &mut Vec<Agent>) {
             start_time: 0.0,
             looping: true,
             reflectivity: car.then(|| rng.random_range(0.15..0.8)),
+            behaviour: Behaviour::Scripted,
+            trigger: None,
+            route_offset: 0.0,
         });
     }
 }
@@ -495,6 +502,9 @@ fn pedestrian(name: String, route: Vec<Vec2>, speed: f64, stops: Vec<Stop>) -> A
         start_time: 0.0,
         looping: true,
         reflectivity: None,
+        behaviour: Behaviour::Scripted,
+        trigger: None,
+        route_offset: 0.0,
     }
 }
 

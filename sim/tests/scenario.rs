@@ -288,6 +288,9 @@ fn bodies_starting_inside_obstacles() {
         start_time: 0.0,
         looping: false,
         reflectivity: None,
+        behaviour: Default::default(),
+        trigger: None,
+        route_offset: 0.0,
     });
     // The ego starts in a parked car.
     s.world.parked.push(Parked {

@@ -66,6 +66,9 @@ fn scenario(sensor: SensorConfig, buildings: Vec<Building>, agents: Vec<Agent>) 
         agents,
         truth: Default::default(),
         physics: Default::default(),
+        behaviours: Default::default(),
+        params: Default::default(),
+        expect: Vec::new(),
     }
 }
 
@@ -209,6 +212,9 @@ fn box_agent(from: [f64; 2], to: [f64; 2], speed: f64, length: f64, width: f64) 
         start_time: 0.0,
         looping: false,
         reflectivity: None,
+        behaviour: Default::default(),
+        trigger: None,
+        route_offset: 0.0,
     }
 }
 

@@ -32,6 +32,9 @@ fn agent(class: &str, route: Vec<[f64; 2]>, speed: f64, start_time: f64) -> Agen
         start_time,
         looping: false,
         reflectivity: None,
+        behaviour: Default::default(),
+        trigger: None,
+        route_offset: 0.0,
     }
 }
 
@@ -59,6 +62,9 @@ fn scenario(ego: Ego, world: World, agents: Vec<Agent>, duration: f64) -> Scenar
         agents,
         truth: Default::default(),
         physics: Default::default(),
+        behaviours: Default::default(),
+        params: Default::default(),
+        expect: Vec::new(),
     }
 }
 
@@ -92,6 +98,7 @@ fn street() -> Scenario {
             shape: None,
             reflectivity: None,
         }],
+        traffic_lights: Vec::new(),
     };
     let agents = vec![
         agent("car", vec![[60.0, 3.0], [-20.0, 3.0]], 8.0, 0.0),

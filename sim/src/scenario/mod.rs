@@ -17,6 +17,8 @@ mod validate;
 pub use load::{LoadError, ScenarioError, load, load_and_validate, parse, parse_and_validate};
 pub use validate::{Issue, ValidationErrors, validate, validate_source};
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::Vec2;
@@ -53,6 +55,17 @@ pub struct Scenario {
     /// Physics settings (rate of the rapier step used for contacts).
     #[serde(default)]
     pub physics: PhysicsConfig,
+    /// Parameters of the behaviour models (IDM car following, social-force walking).
+    #[serde(default)]
+    pub behaviours: BehaviourConfig,
+    /// Named numeric parameters with their defaults: `"ego.speed": 8.0`. The file uses
+    /// them as `$ego.speed` wherever a number goes; the command line overrides them
+    /// (`--set ego.speed=12.5`). See [`Template`].
+    #[serde(default)]
+    pub params: BTreeMap<String, f64>,
+    /// What must hold when the scenario is run and scored (`urbanscan test`).
+    #[serde(default)]
+    pub expect: Vec<Expectation>,
 }
 
 /// Static structure of the scene.
@@ -68,6 +81,82 @@ pub struct World {
     /// Parked vehicles (class car, never moving).
     #[serde(default)]
     pub parked: Vec<Parked>,
+    /// Traffic lights: agents driven by the IDM stop at their stop lines on red.
+    #[serde(default)]
+    pub traffic_lights: Vec<TrafficLight>,
+}
+
+/// A traffic light: a stop line at `position` with a fixed cycle green → amber → red.
+///
+/// It applies to every agent of behaviour [`Behaviour::Idm`] whose path passes within
+/// [`TrafficLight::reach`] of `position`; such an agent brakes for the stop line (the
+/// point of its path nearest `position`) while the light is red, and while it is amber
+/// if it can still stop comfortably. Scripted agents and the ego ignore lights (give them
+/// stops).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrafficLight {
+    /// Optional name, for messages.
+    #[serde(default)]
+    pub name: String,
+    /// A point of the stop line, metres.
+    pub position: Vec2,
+    /// How far from `position` a path may pass and still be governed by the light, m
+    /// (default 3).
+    #[serde(default = "default_light_reach")]
+    pub reach: f64,
+    /// Green phase, s (> 0).
+    pub green: f64,
+    /// Amber phase, s (≥ 0; default 3).
+    #[serde(default = "default_amber")]
+    pub amber: f64,
+    /// Red phase, s (> 0).
+    pub red: f64,
+    /// Time into the cycle at t = 0, s (the cycle starts with green; default 0).
+    #[serde(default)]
+    pub offset: f64,
+}
+
+fn default_light_reach() -> f64 {
+    3.0
+}
+
+fn default_amber() -> f64 {
+    3.0
+}
+
+/// The phase of a traffic light.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LightPhase {
+    /// Go.
+    Green,
+    /// Stop if you can.
+    Amber,
+    /// Stop.
+    Red,
+}
+
+impl TrafficLight {
+    /// Length of one cycle, s.
+    pub fn cycle(&self) -> f64 {
+        self.green + self.amber + self.red
+    }
+
+    /// The phase at time `t`, s (green for a light of zero cycle).
+    pub fn phase_at(&self, t: f64) -> LightPhase {
+        let cycle = self.cycle();
+        if !(cycle.is_finite() && cycle > 0.0) {
+            return LightPhase::Green;
+        }
+        let into = (t + self.offset).rem_euclid(cycle);
+        if into < self.green {
+            LightPhase::Green
+        } else if into < self.green + self.amber {
+            LightPhase::Amber
+        } else {
+            LightPhase::Red
+        }
+    }
 }
 
 /// A building: a footprint that blocks beams and agents.
@@ -195,6 +284,202 @@ pub struct Agent {
     /// Reflectivity in (0, 1]; default per class (car 0.5, bike 0.4, pedestrian 0.3).
     #[serde(default)]
     pub reflectivity: Option<f64>,
+    /// How it moves: along its script (default), as a driver following the vehicle ahead,
+    /// or as a pedestrian avoiding others.
+    #[serde(default)]
+    pub behaviour: Behaviour,
+    /// What starts it moving, besides `start_time` (it starts at the later of the two).
+    #[serde(default)]
+    pub trigger: Option<Trigger>,
+    /// Where along its route it starts, metres of path from the first waypoint (behaviours
+    /// `Idm` and `Social` only; default 0). On a looping route any offset wraps round.
+    #[serde(default)]
+    pub route_offset: f64,
+}
+
+/// How an agent moves.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Behaviour {
+    /// Along its route at its speed profile, whatever is around it: an exact, analytic
+    /// motion.
+    #[default]
+    Scripted,
+    /// Intelligent driver model (Treiber, Hennecke and Helbing 2000) along its route: the
+    /// speed profile gives the desired speed; it brakes for whatever stands on its path
+    /// ahead (other agents, the ego), for red lights, for its stops and for the end of
+    /// its route. Cars and bikes.
+    Idm,
+    /// Social force (Helbing and Molnár 1995): walks towards its waypoints at the
+    /// profile's speed, pushed away from other road users and the ego. Pedestrians.
+    Social,
+}
+
+/// What starts an agent moving.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Trigger {
+    /// When the ego vehicle's reference point comes within this many metres of the
+    /// agent's start position.
+    EgoWithin(f64),
+    /// At this time, s.
+    At(f64),
+}
+
+/// The two gating schemes the paper compares.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Scheme {
+    /// NIS chi-square gate on the Gaussian clusters (eq. 3).
+    #[default]
+    Probabilistic,
+    /// Displacement threshold on the cluster means.
+    Deterministic,
+}
+
+/// Something that must hold when the scenario is run, detected and scored.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Expectation {
+    /// The named agent is detected as moving (a true positive) within `within` seconds of
+    /// first being a ground-truth moving object (moving, hit by enough beams).
+    Detected {
+        /// The agent's `name`.
+        agent: String,
+        /// Seconds.
+        within: f64,
+        /// Which scheme must detect it (default probabilistic).
+        #[serde(default)]
+        scheme: Scheme,
+    },
+    /// Overall true positive rate at the working point at least `value`.
+    TprAtLeast {
+        /// Which scheme.
+        scheme: Scheme,
+        /// In [0, 1].
+        value: f64,
+    },
+    /// Overall false positive rate at the working point at most `value`.
+    FprAtMost {
+        /// Which scheme.
+        scheme: Scheme,
+        /// In [0, 1].
+        value: f64,
+    },
+    /// Area under the ROC curve at least `value`.
+    AucAtLeast {
+        /// Which scheme.
+        scheme: Scheme,
+        /// In [0, 1].
+        value: f64,
+    },
+    /// In no scan more than `value` false positives (dynamic clusters on static things).
+    FalsePositivesPerScanAtMost {
+        /// Which scheme.
+        scheme: Scheme,
+        /// Count.
+        value: u32,
+    },
+    /// No contact between two road users, or between a road user or the ego and a
+    /// building.
+    NoCollision,
+    /// The scan registration's error against the true sensor motion, at the given
+    /// percentile over frames (default 95), at most `translation` metres and `rotation`
+    /// radians.
+    RegistrationErrorAtMost {
+        /// Metres.
+        translation: f64,
+        /// Radians.
+        rotation: f64,
+        /// Percentile in (0, 100] (default 95).
+        #[serde(default = "default_percentile")]
+        percentile: f64,
+    },
+}
+
+fn default_percentile() -> f64 {
+    95.0
+}
+
+/// Parameters of the behaviour models.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BehaviourConfig {
+    /// Integration step of the behaviours, s (default 0.05). Between steps every body
+    /// moves with constant acceleration, so beams still see it at their own time.
+    pub step: Option<f64>,
+    /// Car following.
+    pub idm: IdmConfig,
+    /// Pedestrian walking.
+    pub social: SocialConfig,
+}
+
+impl BehaviourConfig {
+    /// The integration step, s.
+    pub fn step(&self) -> f64 {
+        self.step.unwrap_or(0.05)
+    }
+}
+
+/// Intelligent driver model parameters (Treiber et al. 2000, urban values).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct IdmConfig {
+    /// Maximum acceleration a, m/s² (default 1.5).
+    pub max_acceleration: f64,
+    /// Comfortable deceleration b, m/s² (default 2.0).
+    pub comfortable_deceleration: f64,
+    /// Strongest braking, m/s² (default 9).
+    pub max_deceleration: f64,
+    /// Desired time headway T, s (default 1.2).
+    pub time_headway: f64,
+    /// Minimum bumper-to-bumper gap s0, m (default 2.0).
+    pub min_gap: f64,
+    /// Acceleration exponent δ (default 4).
+    pub exponent: f64,
+    /// How far ahead along its path a driver looks, m (default 60).
+    pub lookahead: f64,
+}
+
+impl Default for IdmConfig {
+    fn default() -> Self {
+        Self {
+            max_acceleration: 1.5,
+            comfortable_deceleration: 2.0,
+            max_deceleration: 9.0,
+            time_headway: 1.2,
+            min_gap: 2.0,
+            exponent: 4.0,
+            lookahead: 60.0,
+        }
+    }
+}
+
+/// Social force parameters (Helbing and Molnár 1995; values of Moussaïd et al. 2009).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SocialConfig {
+    /// Relaxation time τ towards the desired velocity, s (default 0.5).
+    pub relaxation_time: f64,
+    /// Repulsion strength A, m/s² (default 2.1).
+    pub strength: f64,
+    /// Repulsion range B, m (default 0.3).
+    pub range: f64,
+    /// Weight λ of what is behind (0 = ignore, 1 = isotropic; default 0.5).
+    pub anisotropy: f64,
+    /// Largest speed as a multiple of the desired speed (default 1.3).
+    pub max_speed_factor: f64,
+    /// Bodies farther than this are ignored, m (default 5).
+    pub cutoff: f64,
+}
+
+impl Default for SocialConfig {
+    fn default() -> Self {
+        Self {
+            relaxation_time: 0.5,
+            strength: 2.1,
+            range: 0.3,
+            anisotropy: 0.5,
+            max_speed_factor: 1.3,
+            cutoff: 5.0,
+        }
+    }
 }
 
 /// A route through waypoints with a speed profile: the motion part of an [`Agent`] or
