@@ -127,6 +127,15 @@ impl Simulator {
         }
         let stamp = self.next as f64 / self.sensor.pattern().scan_rate_hz;
         self.collisions.clear();
+        // The behaviours must be known over the whole sweep, a step beyond its last beam.
+        let sweep = self
+            .sensor
+            .pattern()
+            .time_offsets
+            .iter()
+            .copied()
+            .fold(0.0, f64::max);
+        self.scene.advance_behaviours(stamp + sweep);
         self.physics
             .advance_to(&self.scene, stamp, &mut self.collisions);
         let mut frame = self.sensor.scan(&self.scene, self.next, stamp);

@@ -7,7 +7,7 @@ use std::path::Path;
 use ron::extensions::Extensions;
 
 use super::Scenario;
-use super::validate::{ValidationErrors, validate_source};
+use super::validate::ValidationErrors;
 
 /// Why a scenario file could not be read or parsed.
 #[derive(Debug, thiserror::Error)]
@@ -19,6 +19,14 @@ pub enum LoadError {
         path: String,
         /// The cause.
         source: std::io::Error,
+    },
+    /// A parameter override does not fit the scenario.
+    #[error("{path}: {message}")]
+    Parameter {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        message: String,
     },
     /// The text is not a valid scenario.
     #[error("{path}:{line}:{column}: {message}")]
@@ -72,11 +80,10 @@ pub fn load_and_validate(path: &Path) -> Result<Scenario, ScenarioError> {
     parse_and_validate(&text, &name)
 }
 
-/// Parses and validates scenario text (`name` as in [`parse`]).
+/// Parses and validates scenario text (`name` as in [`parse`]), its parameters
+/// (`$name`) at their defaults (see [`super::Template`]).
 pub fn parse_and_validate(text: &str, name: &str) -> Result<Scenario, ScenarioError> {
-    let scenario = parse(text, name)?;
-    validate_source(&scenario, text, name)?;
-    Ok(scenario)
+    super::Template::parse(text, name)?.instantiate(&Default::default())
 }
 
 fn read(path: &Path) -> Result<(String, String), LoadError> {

@@ -11,10 +11,12 @@
 //! `resolution_deg`).
 
 mod load;
+mod params;
 mod source_lines;
 mod validate;
 
 pub use load::{LoadError, ScenarioError, load, load_and_validate, parse, parse_and_validate};
+pub use params::{Reference, Template, parse_override};
 pub use validate::{Issue, ValidationErrors, validate, validate_source};
 
 use std::collections::BTreeMap;
@@ -451,13 +453,14 @@ impl Default for IdmConfig {
     }
 }
 
-/// Social force parameters (Helbing and Molnár 1995; values of Moussaïd et al. 2009).
+/// Social force parameters (Helbing and Molnár 1995).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SocialConfig {
     /// Relaxation time τ towards the desired velocity, s (default 0.5).
     pub relaxation_time: f64,
-    /// Repulsion strength A, m/s² (default 2.1).
+    /// Repulsion strength A at contact, m/s² (default 7: Helbing and Molnár's
+    /// V0 / σ = 2.1 m²/s² / 0.3 m).
     pub strength: f64,
     /// Repulsion range B, m (default 0.3).
     pub range: f64,
@@ -473,7 +476,7 @@ impl Default for SocialConfig {
     fn default() -> Self {
         Self {
             relaxation_time: 0.5,
-            strength: 2.1,
+            strength: 7.0,
             range: 0.3,
             anisotropy: 0.5,
             max_speed_factor: 1.3,

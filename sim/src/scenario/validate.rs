@@ -28,10 +28,11 @@ use std::fmt;
 
 use super::source_lines::SourceLines;
 use super::{
-    AGENT_CLASSES, Agent, Building, Footprint, Furniture, Motion, Parked, Scenario, Shape,
-    SpeedProfile,
+    AGENT_CLASSES, Agent, Behaviour, BehaviourConfig, Building, Expectation, Footprint, Furniture,
+    Motion, Parked, Scenario, Shape, SpeedProfile, TrafficLight, Trigger,
 };
-use crate::agents::Trajectory;
+use crate::agents::traffic::start_pose;
+use crate::agents::{Path, Trajectory};
 use crate::geometry::{Pose2, Vec2};
 use crate::polygon::{self, Outline};
 use crate::sensor::SensorConfig;
@@ -153,6 +154,7 @@ fn check(scenario: &Scenario) -> Vec<Issue> {
     }
 
     issues.0.append(&mut world_issues.0);
+    check_lights(&scenario.world.traffic_lights, &mut issues);
     for (index, agent) in scenario.agents.iter().enumerate() {
         check_agent(agent, &format!("agents[{index}]"), &obstacles, &mut issues);
     }
@@ -171,6 +173,8 @@ fn check(scenario: &Scenario) -> Vec<Issue> {
             format!("must be a positive rate in Hz, got {rate}"),
         );
     }
+    check_behaviour_config(&scenario.behaviours, &mut issues);
+    check_params_and_expectations(scenario, &mut issues);
     issues.0
 }
 
@@ -363,11 +367,240 @@ fn check_agent(agent: &Agent, path: &str, obstacles: &Obstacles, issues: &mut Is
     let motion = agent.motion();
     let motion_ok = check_motion(&motion, path, issues);
     check_reflectivity(agent.reflectivity, &format!("{path}.reflectivity"), issues);
+    let behaviour_ok = check_behaviour(agent, path, issues);
     if let Some(shape) = agent.outline_shape()
         && motion_ok
+        && behaviour_ok
         && shape_ok(&shape)
     {
-        obstacles.check_start(&motion, &shape, path, issues);
+        let start = if agent.behaviour == Behaviour::Scripted {
+            Trajectory::new(&motion).state_at(f64::NEG_INFINITY).pose
+        } else {
+            start_pose(agent)
+        };
+        obstacles.check_start_at(start, &shape, path, issues);
+    }
+}
+
+/// Behaviour, trigger and route offset of an agent; false when its start cannot be placed.
+fn check_behaviour(agent: &Agent, path: &str, issues: &mut Issues) -> bool {
+    let mut ok = true;
+    match (agent.behaviour, agent.class.as_str()) {
+        (Behaviour::Idm, "pedestrian") => issues.push(
+            format!("{path}.behaviour"),
+            "Idm is a driver model, for class \"car\" or \"bike\"; pedestrians take Social",
+        ),
+        (Behaviour::Social, "car" | "bike") => issues.push(
+            format!("{path}.behaviour"),
+            format!("Social is a pedestrian model; a {} takes Idm", agent.class),
+        ),
+        _ => {}
+    }
+    let offset = agent.route_offset;
+    if !(offset.is_finite() && offset >= 0.0) {
+        issues.push(
+            format!("{path}.route_offset"),
+            format!("must be a finite distance >= 0 m, got {offset}"),
+        );
+        ok = false;
+    } else if offset > 0.0 {
+        if agent.behaviour == Behaviour::Scripted {
+            issues.push(
+                format!("{path}.route_offset"),
+                format!(
+                    "{offset} m: a route offset needs behaviour Idm or Social (a scripted agent \
+                     starts at its first waypoint)"
+                ),
+            );
+        } else if !agent.looping {
+            let length = Path::new(&agent.route, false).length();
+            if offset >= length {
+                issues.push(
+                    format!("{path}.route_offset"),
+                    format!("{offset} m is beyond the end of the route ({length} m long)"),
+                );
+                ok = false;
+            }
+        }
+    }
+    match agent.trigger {
+        Some(Trigger::EgoWithin(distance)) if !(distance.is_finite() && distance > 0.0) => {
+            issues.push(
+                format!("{path}.trigger"),
+                format!("EgoWithin needs a positive finite distance in metres, got {distance}"),
+            );
+        }
+        Some(Trigger::At(time)) if !(time.is_finite() && time >= 0.0) => issues.push(
+            format!("{path}.trigger"),
+            format!("At needs a finite time >= 0 s, got {time}"),
+        ),
+        _ => {}
+    }
+    ok
+}
+
+/// Traffic lights.
+fn check_lights(lights: &[TrafficLight], issues: &mut Issues) {
+    for (index, light) in lights.iter().enumerate() {
+        let path = format!("world.traffic_lights[{index}]");
+        if !finite_point(light.position) {
+            issues.push(
+                format!("{path}.position"),
+                format!("must be finite, got {}", show(light.position)),
+            );
+        }
+        for (field, value, zero_ok) in [
+            ("green", light.green, false),
+            ("red", light.red, false),
+            ("amber", light.amber, true),
+            ("reach", light.reach, false),
+        ] {
+            let ok = value.is_finite() && (value > 0.0 || (zero_ok && value == 0.0));
+            if !ok {
+                let bound = if zero_ok { ">= 0" } else { "> 0" };
+                issues.push(
+                    format!("{path}.{field}"),
+                    format!("must be finite and {bound}, got {value}"),
+                );
+            }
+        }
+        if !light.offset.is_finite() {
+            issues.push(
+                format!("{path}.offset"),
+                format!("must be finite, got {}", light.offset),
+            );
+        }
+    }
+}
+
+/// Behaviour model parameters.
+fn check_behaviour_config(config: &BehaviourConfig, issues: &mut Issues) {
+    let step = config.step();
+    if !(step.is_finite() && step > 0.0 && step <= 1.0) {
+        issues.push(
+            "behaviours.step",
+            format!("must be a step in (0, 1] s, got {step}"),
+        );
+    }
+    let idm = &config.idm;
+    for (field, value) in [
+        ("max_acceleration", idm.max_acceleration),
+        ("comfortable_deceleration", idm.comfortable_deceleration),
+        ("max_deceleration", idm.max_deceleration),
+        ("time_headway", idm.time_headway),
+        ("min_gap", idm.min_gap),
+        ("exponent", idm.exponent),
+        ("lookahead", idm.lookahead),
+    ] {
+        if !(value.is_finite() && value > 0.0) {
+            issues.push(
+                format!("behaviours.idm.{field}"),
+                format!("must be positive and finite, got {value}"),
+            );
+        }
+    }
+    let social = &config.social;
+    for (field, value) in [
+        ("relaxation_time", social.relaxation_time),
+        ("strength", social.strength),
+        ("range", social.range),
+        ("max_speed_factor", social.max_speed_factor),
+        ("cutoff", social.cutoff),
+    ] {
+        if !(value.is_finite() && value > 0.0) {
+            issues.push(
+                format!("behaviours.social.{field}"),
+                format!("must be positive and finite, got {value}"),
+            );
+        }
+    }
+    if !(0.0..=1.0).contains(&social.anisotropy) {
+        issues.push(
+            "behaviours.social.anisotropy",
+            format!("must be in [0, 1], got {}", social.anisotropy),
+        );
+    }
+}
+
+/// Parameters and expectations.
+fn check_params_and_expectations(scenario: &Scenario, issues: &mut Issues) {
+    for (name, value) in &scenario.params {
+        let mut chars = name.chars();
+        let name_ok = chars
+            .next()
+            .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+            && chars.all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '.');
+        if !name_ok {
+            issues.push(
+                format!("params.{name}"),
+                format!(
+                    "{name:?} is not a parameter name (a letter or `_`, then letters, digits, `_` or `.`)"
+                ),
+            );
+        }
+        if !value.is_finite() {
+            issues.push(
+                format!("params.{name}"),
+                format!("must be finite, got {value}"),
+            );
+        }
+    }
+    for (index, expectation) in scenario.expect.iter().enumerate() {
+        let path = format!("expect[{index}]");
+        let fraction = |value: f64, issues: &mut Issues| {
+            if !(0.0..=1.0).contains(&value) {
+                issues.push(
+                    format!("{path}.value"),
+                    format!("must be a rate in [0, 1], got {value}"),
+                );
+            }
+        };
+        match expectation {
+            Expectation::Detected { agent, within, .. } => {
+                let count = scenario.agents.iter().filter(|a| &a.name == agent).count();
+                if agent.is_empty() || count == 0 {
+                    issues.push(
+                        format!("{path}.agent"),
+                        format!("no agent is named {agent:?}"),
+                    );
+                } else if count > 1 {
+                    issues.push(
+                        format!("{path}.agent"),
+                        format!("{count} agents are named {agent:?}; the name must be unique"),
+                    );
+                }
+                if !(within.is_finite() && *within > 0.0) {
+                    issues.push(
+                        format!("{path}.within"),
+                        format!("must be a positive finite time in s, got {within}"),
+                    );
+                }
+            }
+            Expectation::TprAtLeast { value, .. }
+            | Expectation::FprAtMost { value, .. }
+            | Expectation::AucAtLeast { value, .. } => fraction(*value, issues),
+            Expectation::FalsePositivesPerScanAtMost { .. } | Expectation::NoCollision => {}
+            Expectation::RegistrationErrorAtMost {
+                translation,
+                rotation,
+                percentile,
+            } => {
+                for (field, value) in [("translation", translation), ("rotation", rotation)] {
+                    if !(value.is_finite() && *value >= 0.0) {
+                        issues.push(
+                            format!("{path}.{field}"),
+                            format!("must be finite and >= 0, got {value}"),
+                        );
+                    }
+                }
+                if !(*percentile > 0.0 && *percentile <= 100.0) {
+                    issues.push(
+                        format!("{path}.percentile"),
+                        format!("must be in (0, 100], got {percentile}"),
+                    );
+                }
+            }
+        }
     }
 }
 
@@ -619,6 +852,11 @@ impl Obstacles {
     /// facing its first segment.
     fn check_start(&self, motion: &Motion, shape: &Shape, path: &str, issues: &mut Issues) {
         let start = Trajectory::new(motion).state_at(f64::NEG_INFINITY).pose;
+        self.check_start_at(start, shape, path, issues);
+    }
+
+    /// Reports every obstacle the body overlaps when it stands at `start`.
+    fn check_start_at(&self, start: Pose2, shape: &Shape, path: &str, issues: &mut Issues) {
         let body = Outline::of_shape(shape, &start);
         let bounds = Bounds::of(&body);
         for obstacle in &self.items {

@@ -325,9 +325,12 @@ impl Lms200 {
             (dx * dx + dy * dy).sqrt() - reach <= max_range
         };
         for (object, scene_object) in scene.objects.iter().enumerate() {
-            if let ObjectMotion::Route(trajectory) = &scene_object.motion {
-                let state = trajectory.state_at(first.time);
-                let reach = reach_of(scene_object.shape.bounding_radius(), trajectory.max_speed());
+            if !scene_object.is_parked() {
+                let state = scene_object.state_at(first.time);
+                let reach = reach_of(
+                    scene_object.shape.bounding_radius(),
+                    scene_object.max_speed(),
+                );
                 if within(&state, reach) {
                     self.nearby.push(Nearby { object, state });
                 }

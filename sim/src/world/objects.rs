@@ -1,7 +1,7 @@
 //! Road users and parked vehicles: the bodies the sensor casts against analytically, each
 //! at the pose its motion gives it at the beam's own time.
 
-use crate::agents::{BodyState, Trajectory};
+use crate::agents::{BodyState, Timeline, Trajectory};
 use crate::geometry::{Pose2, Vec2};
 use crate::truth::Class;
 use crate::world::shape::BodyShape;
@@ -11,6 +11,8 @@ use crate::world::shape::BodyShape;
 pub enum ObjectMotion {
     /// Along its route ([`Trajectory`]).
     Route(Trajectory),
+    /// Moved by the behaviour engine ([`crate::agents::Traffic`]), step by step.
+    Driven(Timeline),
     /// Standing at `world_from_body` for good (a parked vehicle).
     Parked(Pose2),
 }
@@ -35,6 +37,7 @@ impl SceneObject {
     pub fn state_at(&self, t: f64) -> BodyState {
         match &self.motion {
             ObjectMotion::Route(trajectory) => trajectory.state_at(t),
+            ObjectMotion::Driven(timeline) => timeline.state_at(t),
             ObjectMotion::Parked(pose) => BodyState {
                 pose: *pose,
                 velocity: [0.0, 0.0],
@@ -47,7 +50,16 @@ impl SceneObject {
     pub fn max_speed(&self) -> f64 {
         match &self.motion {
             ObjectMotion::Route(trajectory) => trajectory.max_speed(),
+            ObjectMotion::Driven(timeline) => timeline.max_speed(),
             ObjectMotion::Parked(_) => 0.0,
+        }
+    }
+
+    /// Its timeline, when the behaviour engine moves it.
+    pub fn timeline_mut(&mut self) -> Option<&mut Timeline> {
+        match &mut self.motion {
+            ObjectMotion::Driven(timeline) => Some(timeline),
+            _ => None,
         }
     }
 

@@ -155,8 +155,8 @@ impl Physics {
             match &object.motion {
                 // Parked vehicles take no part in contacts (see the module docs).
                 ObjectMotion::Parked(_) => {}
-                ObjectMotion::Route(trajectory) => {
-                    let pose = to_pose(&trajectory.state_at(0.0).pose);
+                ObjectMotion::Route(_) | ObjectMotion::Driven(_) => {
+                    let pose = to_pose(&object.state_at(0.0).pose);
                     let (body, _) = world.insert(
                         RigidBodyBuilder::kinematic_position_based().pose(pose),
                         collider,

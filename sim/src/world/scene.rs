@@ -5,9 +5,11 @@
 //! file order, then parked vehicles, then furniture, then buildings, each in file order;
 //! 0 means no body; [`crate::truth::EGO_INSTANCE`] is the ego.
 
-use crate::agents::{BodyState, Trajectory};
+use crate::agents::traffic::{ego_arrival, start_pose};
+use crate::agents::{BodyState, Traffic, Trajectory};
 use crate::geometry::{Pose2, Vec2};
 use crate::polygon::footprint_vertices;
+use crate::scenario::{Behaviour, Trigger};
 use crate::scenario::{FurnitureKind, Scenario, Shape};
 use crate::truth::Class;
 use crate::world::WorldError;
@@ -38,6 +40,8 @@ pub struct Scene {
     pub ego_shape: BodyShape,
     /// `vehicle_from_sensor`.
     pub vehicle_from_sensor: Pose2,
+    /// The behaviour engine that moves the `Idm` and `Social` agents.
+    pub traffic: Traffic,
 }
 
 /// The class of an agent class name (`"car"`, `"bike"`, `"pedestrian"`).
@@ -179,6 +183,8 @@ impl Scene {
         statics.build();
 
         let mut objects = Vec::with_capacity(scenario.agents.len() + scenario.world.parked.len());
+        let ego = Trajectory::new(&scenario.ego.motion());
+        let mut traffic = Traffic::new(&scenario.behaviours, &scenario.world.traffic_lights);
         for (index, agent) in scenario.agents.iter().enumerate() {
             let path = format!("agents[{index}]");
             let class = agent_class(&agent.class).ok_or_else(|| {
@@ -193,16 +199,41 @@ impl Scene {
                     "no shape for this class".to_string(),
                 )
             })?;
+            let shape = positive_shape(&shape, &format!("{path}.shape"))?;
+            let motion = match agent.behaviour {
+                Behaviour::Scripted => {
+                    let mut motion = agent.motion();
+                    match agent.trigger {
+                        Some(Trigger::At(t)) => motion.start_time = motion.start_time.max(t),
+                        Some(Trigger::EgoWithin(distance)) => {
+                            let start = start_pose(agent).translation();
+                            let step = scenario.behaviours.step();
+                            // Never triggered: it waits for good.
+                            let fired = ego_arrival(&ego, start, distance, step, scenario.duration)
+                                .unwrap_or(f64::MAX);
+                            motion.start_time = motion.start_time.max(fired);
+                        }
+                        None => {}
+                    }
+                    ObjectMotion::Route(Trajectory::new(&motion))
+                }
+                Behaviour::Idm | Behaviour::Social => {
+                    match traffic.add(agent, objects.len(), &shape) {
+                        Some(timeline) => ObjectMotion::Driven(timeline),
+                        None => ObjectMotion::Route(Trajectory::new(&agent.motion())),
+                    }
+                }
+            };
             objects.push(SceneObject {
                 instance_id: ids.agent(index),
                 class,
-                shape: positive_shape(&shape, &format!("{path}.shape"))?,
+                shape,
                 reflectivity: reflectivity_of(
                     agent.reflectivity,
                     class,
                     &format!("{path}.reflectivity"),
                 )?,
-                motion: ObjectMotion::Route(Trajectory::new(&agent.motion())),
+                motion,
             });
         }
         for (index, parked) in scenario.world.parked.iter().enumerate() {
@@ -228,7 +259,7 @@ impl Scene {
             .enumerate()
             .filter_map(|(index, object)| match &object.motion {
                 ObjectMotion::Parked(pose) => Some((index, pose.translation())),
-                ObjectMotion::Route(_) => None,
+                ObjectMotion::Route(_) | ObjectMotion::Driven(_) => None,
             })
             .collect();
         let parked_radius = objects
@@ -236,15 +267,26 @@ impl Scene {
             .filter(|object| object.is_parked())
             .map(|object| object.shape.bounding_radius())
             .fold(0.0, f64::max);
-        Ok(Scene {
+        let ego_shape = positive_shape(&scenario.ego.outline_shape(), "ego.shape")?;
+        let mut scene = Scene {
             statics,
             parked_grid: PointGrid::new(&parked, PARKED_CELL),
             parked_radius,
             objects,
-            ego: Trajectory::new(&scenario.ego.motion()),
-            ego_shape: positive_shape(&scenario.ego.outline_shape(), "ego.shape")?,
+            ego,
+            ego_shape,
             vehicle_from_sensor: scenario.ego.mount,
-        })
+            traffic,
+        };
+        scene.advance_behaviours(0.0);
+        Ok(scene)
+    }
+
+    /// Runs the behaviour engine up to time `t` (every step that starts by then), so that
+    /// the driven agents' states are known until the step after `t`.
+    pub fn advance_behaviours(&mut self, t: f64) {
+        self.traffic
+            .advance_to(t, &mut self.objects, &self.ego, &self.ego_shape);
     }
 
     /// The ego vehicle's state at time `t`.
