@@ -8,6 +8,7 @@ pub mod bench;
 pub mod convert;
 pub mod defaults;
 pub mod eval;
+pub mod expect;
 pub mod output;
 pub mod plot;
 pub mod recorded;
@@ -17,6 +18,7 @@ pub mod run;
 pub mod score;
 pub mod simulate;
 pub mod stats;
+pub mod testing;
 pub mod viz;
 
 pub use detector;

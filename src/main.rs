@@ -2,6 +2,7 @@
 //! arguments, call the library, report errors for people, exit with a status that says
 //! what happened (0 success, 1 a failed check, 2 invalid input or an error).
 
+use std::collections::BTreeMap;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -29,6 +30,9 @@ enum Command {
         /// Scenario files (RON).
         #[arg(required = true)]
         files: Vec<PathBuf>,
+        /// Set a scenario parameter (`$name` in the file): KEY=VALUE, repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
     },
     /// Simulate a scenario and write its labelled scans (Parquet) and a manifest.
     Simulate {
@@ -43,6 +47,9 @@ enum Command {
         /// Seed (overrides the scenario's).
         #[arg(long)]
         seed: Option<u64>,
+        /// Set a scenario parameter (`$name` in the file): KEY=VALUE, repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
     },
     /// The main job: simulate, detect, score against ground truth, report.
     Run {
@@ -60,8 +67,33 @@ enum Command {
         /// Detector configuration (RON; any subset of the settings).
         #[arg(long)]
         config: Option<PathBuf>,
+        /// Set a scenario parameter (`$name` in the file): KEY=VALUE, repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
         #[command(flatten)]
         viz: RunViz,
+    },
+    /// Run the scenarios that state expectations (in parallel) and check them: exit 0
+    /// when all hold, 1 when any fails, 2 on invalid input.
+    Test {
+        /// Scenario files or directories (their `*.ron` files).
+        #[arg(default_value = "scenarios")]
+        paths: Vec<PathBuf>,
+        /// Write a JUnit XML report here.
+        #[arg(long)]
+        junit: Option<PathBuf>,
+        /// Seed (overrides the scenarios').
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Simulated duration, seconds (overrides the scenarios').
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Detector configuration (RON).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Set a parameter in every scenario that declares it: KEY=VALUE, repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
     },
     /// Score several scenarios and seeds together, in parallel.
     Eval {
@@ -80,6 +112,9 @@ enum Command {
         /// Detector configuration (RON).
         #[arg(long)]
         config: Option<PathBuf>,
+        /// Set a scenario parameter (`$name` in the file): KEY=VALUE, repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
     },
     /// Run the detector on a recorded log (CARMEN `FLASER`/`ROBOTLASER1`, or JSON lines;
     /// plain or .gz) and write `detections.jsonl`.
@@ -121,16 +156,17 @@ enum Prior {
     Odometry,
 }
 
-/// A failure, with the exit status it deserves (a failed check, status 1, arrives with
-/// scenario expectations).
+/// A failure, with the exit status it deserves.
 enum Failure {
+    /// A check that did not hold (an unmet expectation): status 1.
+    Check(String),
     /// Invalid input or an error: status 2.
     Error(anyhow::Error),
 }
 
-impl From<anyhow::Error> for Failure {
-    fn from(e: anyhow::Error) -> Self {
-        Failure::Error(e)
+impl<E: Into<anyhow::Error>> From<E> for Failure {
+    fn from(e: E) -> Self {
+        Failure::Error(e.into())
     }
 }
 
@@ -138,6 +174,10 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match dispatch(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Check(message)) => {
+            eprintln!("{message}");
+            ExitCode::from(1)
+        }
         Err(Failure::Error(e)) => {
             eprintln!("error: {e:#}");
             ExitCode::from(2)
@@ -147,40 +187,66 @@ fn main() -> ExitCode {
 
 fn dispatch(command: Command) -> Result<(), Failure> {
     match command {
-        Command::Check { files } => check(&files),
+        Command::Check { files, set } => check(&files, &overrides(&set)?),
         Command::Simulate {
             scenario,
             out,
             duration,
             seed,
-        } => Ok(simulate_cmd(&scenario, &out, duration, seed)?),
+            set,
+        } => Ok(simulate_cmd(
+            &scenario,
+            &out,
+            duration,
+            seed,
+            &overrides(&set)?,
+        )?),
         Command::Run {
             scenario,
             out,
             seed,
             duration,
             config,
+            set,
             viz,
-        } => Ok(run_cmd(
+        } => run_cmd(
             scenario.as_deref(),
             &out,
             seed,
             duration,
             config.as_deref(),
+            &overrides(&set)?,
             &viz,
-        )?),
+        ),
+        Command::Test {
+            paths,
+            junit,
+            seed,
+            duration,
+            config,
+            set,
+        } => test_cmd(
+            &paths,
+            junit.as_deref(),
+            seed,
+            duration,
+            config.as_deref(),
+            &overrides(&set)?,
+        ),
         Command::Eval {
             scenarios,
             seeds,
             out,
             duration,
             config,
+            set,
         } => Ok(eval_cmd(
             &scenarios,
             seeds.as_deref(),
             &out,
             duration,
             config.as_deref(),
+            &overrides(&set)?,
         )?),
         Command::Detect {
             input,
@@ -193,27 +259,29 @@ fn dispatch(command: Command) -> Result<(), Failure> {
     }
 }
 
-/// Reads a scenario file (or the built-in default) and validates it: (scenario, source text).
-fn load_scenario(path: Option<&Path>) -> Result<(sim::Scenario, String)> {
-    let (text, name) = match path {
-        Some(p) => (
-            std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?,
-            p.display().to_string(),
-        ),
-        None => (
-            defaults::DEFAULT_SCENARIO.to_string(),
-            defaults::DEFAULT_SCENARIO_NAME.to_string(),
-        ),
-    };
-    let scenario = sim::scenario::parse(&text, &name)?;
-    sim::scenario::validate(&scenario, &name)?;
-    Ok((scenario, text))
+/// The `--set KEY=VALUE` arguments.
+fn overrides(set: &[String]) -> Result<BTreeMap<String, f64>> {
+    let mut map = BTreeMap::new();
+    for item in set {
+        let (key, value) = sim::scenario::parse_override(item).map_err(anyhow::Error::msg)?;
+        map.insert(key, value);
+    }
+    Ok(map)
 }
 
-fn check(files: &[PathBuf]) -> Result<(), Failure> {
+/// Reads a scenario file (or the built-in default), sets its parameters and validates
+/// it: (scenario, source text).
+fn load_scenario(
+    path: Option<&Path>,
+    overrides: &BTreeMap<String, f64>,
+) -> Result<(sim::Scenario, String)> {
+    Ok(defaults::load_scenario(path, overrides)?)
+}
+
+fn check(files: &[PathBuf], overrides: &BTreeMap<String, f64>) -> Result<(), Failure> {
     let mut bad = 0;
     for f in files {
-        match load_scenario(Some(f)) {
+        match load_scenario(Some(f), overrides) {
             Ok(_) => println!("{}: ok", f.display()),
             Err(e) => {
                 bad += 1;
@@ -257,8 +325,9 @@ fn simulate_cmd(
     out: &Path,
     duration: Option<f64>,
     seed: Option<u64>,
+    overrides: &BTreeMap<String, f64>,
 ) -> Result<()> {
-    let (sc, text) = load_scenario(Some(scenario))?;
+    let (sc, text) = load_scenario(Some(scenario), overrides)?;
     let opts = sim_options(seed, duration)?;
     let bar = progress_bar(0);
     let (dir, manifest) = simulate::simulate_to_dir(&sc, &text, &opts, out, |done, total| {
@@ -379,9 +448,10 @@ fn run_cmd(
     seed: Option<u64>,
     duration: Option<f64>,
     config: Option<&Path>,
+    overrides: &BTreeMap<String, f64>,
     viz: &RunViz,
-) -> Result<()> {
-    let (sc, _) = load_scenario(scenario)?;
+) -> Result<(), Failure> {
+    let (sc, _) = load_scenario(scenario, overrides)?;
     let options = run::RunOptions {
         sim: sim_options(seed, duration)?,
         detector: detector_config(config)?,
@@ -393,6 +463,7 @@ fn run_cmd(
         file: Some(staging.path("run.rrd")),
         live: viz_live(viz.rerun, viz.connect.as_deref()),
     };
+    let mut expectations = urbanscan::expect::ExpectationObserver::default();
     let mut recorder = match viz.no_rerun {
         true => None,
         false => Some(urbanscan::viz::RerunObserver::new(
@@ -404,9 +475,12 @@ fn run_cmd(
     if let Some(r) = &recorder {
         viz_notice(r.live_status(), Some(&out.join("run.rrd")));
     }
-    let outcome = match recorder.as_mut() {
-        Some(r) => run::run(&sc, &options, &mut urbanscan::viz::Tee(&mut progress, r))?,
-        None => run::run(&sc, &options, &mut progress)?,
+    let outcome = {
+        let mut watch = urbanscan::viz::Tee(&mut progress, &mut expectations);
+        match recorder.as_mut() {
+            Some(r) => run::run(&sc, &options, &mut urbanscan::viz::Tee(&mut watch, r))?,
+            None => run::run(&sc, &options, &mut watch)?,
+        }
     };
     progress.0.finish_and_clear();
     if let Some(r) = recorder {
@@ -436,7 +510,99 @@ fn run_cmd(
         "Wrote {}/{{report.json, roc.svg, summary.md{rrd}}}",
         dir.display()
     );
-    Ok(())
+    if sc.expect.is_empty() {
+        return Ok(());
+    }
+    let checks = urbanscan::expect::evaluate(&sc, &rep, &expectations, &outcome.registration);
+    let result = urbanscan::testing::ScenarioResult {
+        file: scenario.map_or_else(|| defaults::DEFAULT_SCENARIO_NAME.to_string(), |p| p.display().to_string()),
+        scenario: sc.name.clone(),
+        frames: outcome.frames,
+        wall_s: rep.timing.wall_s,
+        checks,
+    };
+    print!("{}", urbanscan::testing::table(std::slice::from_ref(&result)));
+    if result.passed() {
+        Ok(())
+    } else {
+        Err(Failure::Check(format!("{}: an expectation does not hold", sc.name)))
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn test_cmd(
+    paths: &[PathBuf],
+    junit: Option<&Path>,
+    seed: Option<u64>,
+    duration: Option<f64>,
+    config: Option<&Path>,
+    overrides: &BTreeMap<String, f64>,
+) -> Result<(), Failure> {
+    let files = urbanscan::testing::scenario_files(paths).context("cannot list the scenarios")?;
+    if files.is_empty() {
+        return Err(Failure::Error(anyhow::anyhow!("no scenario file under the given paths")));
+    }
+    // Every file must load before anything runs; `--set` applies where declared.
+    let mut scenarios = Vec::new();
+    let mut errors = Vec::new();
+    let mut used = std::collections::BTreeSet::new();
+    for file in &files {
+        let name = file.display().to_string();
+        let template = match std::fs::read_to_string(file)
+            .with_context(|| format!("cannot read {name}"))
+            .and_then(|text| Ok(sim::scenario::Template::parse(&text, &name)?))
+        {
+            Ok(t) => t,
+            Err(e) => {
+                errors.push(format!("{e:#}"));
+                continue;
+            }
+        };
+        let mine: BTreeMap<String, f64> = overrides
+            .iter()
+            .filter(|(k, _)| template.defaults().contains_key(*k))
+            .map(|(k, v)| (k.clone(), *v))
+            .collect();
+        used.extend(mine.keys().cloned());
+        match template.instantiate(&mine) {
+            Ok(s) => scenarios.push((name, s)),
+            Err(e) => errors.push(e.to_string()),
+        }
+    }
+    for key in overrides.keys().filter(|k| !used.contains(*k)) {
+        errors.push(format!("--set {key}: no scenario declares a parameter `{key}`"));
+    }
+    if !errors.is_empty() {
+        return Err(Failure::Error(anyhow::anyhow!(errors.join("\n"))));
+    }
+    let options = run::RunOptions {
+        sim: sim_options(seed, duration)?,
+        detector: detector_config(config)?,
+        scoring: Default::default(),
+    };
+    let mut results = Vec::new();
+    for outcome in urbanscan::testing::test_all(&scenarios, &options) {
+        results.push(outcome.map_err(anyhow::Error::from)?);
+    }
+    print!("{}", urbanscan::testing::table(&results));
+    if let Some(path) = junit {
+        urbanscan::testing::write_atomically(path, &urbanscan::testing::junit(&results))
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    let checks: usize = results.iter().map(|r| r.checks.len()).sum();
+    let failed: usize = results.iter().map(|r| r.checks.iter().filter(|c| !c.passed).count()).sum();
+    let skipped = results.iter().filter(|r| r.checks.is_empty()).count();
+    println!(
+        "{} scenario(s): {} expectation(s), {} failed; {skipped} scenario(s) without expectations skipped",
+        results.len(),
+        checks,
+        failed
+    );
+    if failed > 0 {
+        Err(Failure::Check(format!("{failed} expectation(s) do not hold")))
+    } else {
+        Ok(())
+    }
 }
 
 fn parse_seeds(s: &str) -> Result<std::ops::Range<u64>> {
@@ -463,11 +629,12 @@ fn eval_cmd(
     out: &Path,
     duration: Option<f64>,
     config: Option<&Path>,
+    overrides: &BTreeMap<String, f64>,
 ) -> Result<()> {
     let seeds = seeds.map(parse_seeds).transpose()?;
     let mut list = Vec::new();
     for p in scenarios {
-        list.push(load_scenario(Some(p))?.0);
+        list.push(load_scenario(Some(p), overrides)?.0);
     }
     let options = run::RunOptions {
         sim: sim_options(None, duration)?,
