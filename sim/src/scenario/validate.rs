@@ -141,7 +141,7 @@ fn check(scenario: &Scenario) -> Vec<Issue> {
     // The world is checked first (the start checks need its obstacles) but reported
     // after the ego, in the order of the file.
     let mut world_issues = Issues::default();
-    let obstacles = Obstacles::of(scenario, &mut world_issues);
+    let mut obstacles = Obstacles::of(scenario, &mut world_issues);
 
     let ego = &scenario.ego;
     let ego_motion_ok = check_motion(&ego.motion(), "ego", &mut issues);
@@ -151,6 +151,15 @@ fn check(scenario: &Scenario) -> Vec<Issue> {
     check_pose(&ego.mount, "ego.mount", &mut issues);
     if ego_motion_ok && shape_ok(&ego.outline_shape()) {
         obstacles.check_start(&ego.motion(), &ego.outline_shape(), "ego", &mut issues);
+        // No agent may start overlapping the ego either.
+        let start = Trajectory::new(&ego.motion()).state_at(f64::NEG_INFINITY).pose;
+        let outline = Outline::of_shape(&ego.outline_shape(), &start);
+        obstacles.items.push(Obstacle {
+            path: "ego".to_string(),
+            label: "the ego vehicle".to_string(),
+            bounds: Bounds::of(&outline),
+            outline,
+        });
     }
 
     issues.0.append(&mut world_issues.0);
