@@ -6,8 +6,13 @@
 //! Data flows one way: [`scenario`] (data) → [`world`] (rapier bodies) and [`agents`]
 //! (motion over time) → [`sensor`] (the LMS200) → [`truth`] (labels) → a [`Frame`] per
 //! scan, produced by the [`Simulator`].
+//!
+//! Scenarios come from files, or are built: [`reference`](mod@reference) is the benchmark's city,
+//! [`generate`] makes procedural cities of any size and traffic (`urbanscan generate`).
 
 pub mod agents;
+mod city;
+pub mod generate;
 pub mod geometry;
 pub mod polygon;
 pub mod reference;

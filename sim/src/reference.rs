@@ -29,15 +29,17 @@
 //! Every random draw comes from one `ChaCha8Rng` seeded with the given seed, in a fixed
 //! order: the same seed always gives the same city.
 
-use std::f64::consts::{FRAC_PI_2, PI};
-
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::geometry::{Pose2, Vec2, wrap_angle};
+use crate::city::{
+    self, Axis, CROSSING_CLEARANCE, Grid, NoParking, ShapeMix, Street, loop_route, offset_right,
+    street_rectangle,
+};
+use crate::geometry::{Pose2, Vec2};
 use crate::scenario::{
-    Agent, Behaviour, Building, Ego, Footprint, Furniture, FurnitureKind, Parked, PhysicsConfig,
-    Scenario, SpeedProfile, Stop, TruthConfig, World,
+    Agent, Behaviour, Building, Ego, PhysicsConfig, Scenario, SpeedProfile, Stop, TruthConfig,
+    World,
 };
 use crate::sensor::SensorConfig;
 
@@ -64,16 +66,17 @@ pub const EGO_SPEED: f64 = 30.0 / 3.6;
 /// Simulated duration, seconds.
 pub const DURATION: f64 = 600.0;
 
-/// Half the length of the stretch around an intersection kept free of furniture and
-/// parked cars, metres.
-const INTERSECTION_CLEARANCE: f64 = 12.0;
-/// Half the width of the gap kept free of furniture and parked cars where pedestrians
-/// cross mid-block, metres.
-const CROSSING_CLEARANCE: f64 = 1.2;
-/// Length of one parking space, metres.
-const PARKING_SPACE: f64 = 6.0;
-/// Spacing of the furniture slots along a sidewalk, metres.
-const FURNITURE_SLOT: f64 = 5.5;
+/// The reference city's grid.
+const GRID: Grid = Grid {
+    blocks_x: BLOCKS,
+    blocks_y: BLOCKS,
+};
+/// Half rectangles, three in ten L, two in ten U, no T.
+const SHAPES: ShapeMix = ShapeMix {
+    rect: 0.5,
+    l: 0.8,
+    u: 1.0,
+};
 /// Cars looping in their lane.
 const CARS: usize = 110;
 /// Bicycles looping along the cycling line.
@@ -101,12 +104,12 @@ pub fn reference_city(seed: u64) -> Scenario {
             })
         })
         .collect();
-    let furniture = furniture(&mut rng, &crossings, &mut no_parking);
+    let furniture = city::furniture(&mut rng, GRID, &crossings, &mut no_parking);
     let mut agents = Vec::new();
     cars_and_bikes(&mut rng, &mut agents);
     walkers(&mut rng, &mut agents);
     agents.extend(crossers);
-    let parked = parked_cars(&mut rng, &no_parking);
+    let parked = city::parked_cars(&mut rng, GRID, &no_parking, |_, _, _| 0.2);
     Scenario {
         name: "reference-city".to_string(),
         description: format!(
@@ -133,318 +136,16 @@ pub fn reference_city(seed: u64) -> Scenario {
     }
 }
 
-/// Axis of a street.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Axis {
-    /// Runs east–west, at `y = index · PITCH`.
-    EastWest,
-    /// Runs north–south, at `x = index · PITCH`.
-    NorthSouth,
-}
-
-/// A street: its axis and the index of its centre line.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-struct Street {
-    axis: Axis,
-    index: usize,
-}
-
-impl Street {
-    /// Every street of the grid, in a fixed order.
-    fn all() -> impl Iterator<Item = Street> {
-        [Axis::EastWest, Axis::NorthSouth]
-            .into_iter()
-            .flat_map(|axis| (0..=BLOCKS).map(move |index| Street { axis, index }))
-    }
-
-    /// The point `along` metres along the street (in the direction of increasing x or y)
-    /// and `offset` metres to the left of that direction from its centre line.
-    fn point(self, along: f64, offset: f64) -> Vec2 {
-        let line = self.index as f64 * PITCH;
-        match self.axis {
-            Axis::EastWest => [along, line + offset],
-            Axis::NorthSouth => [line - offset, along],
-        }
-    }
-
-    /// Direction of increasing `along`, radians.
-    fn yaw(self) -> f64 {
-        match self.axis {
-            Axis::EastWest => 0.0,
-            Axis::NorthSouth => FRAC_PI_2,
-        }
-    }
-}
-
-/// A stretch of one side of a street where no car may park.
-#[derive(Clone, Copy, Debug)]
-struct NoParking {
-    street: Street,
-    /// +1 for the left side of the street (as in [`Street::point`]), -1 for the right.
-    side: f64,
-    from: f64,
-    to: f64,
-}
-
-/// Up to nine buildings per block, one per lot.
+/// Up to nine buildings per block, one per lot of a 3 × 3 cut.
 fn buildings(rng: &mut ChaCha8Rng) -> Vec<Building> {
-    let lot = (PITCH - 2.0 * STREET_HALF_WIDTH) / 3.0;
     let mut buildings = Vec::new();
     for block_x in 0..BLOCKS {
         for block_y in 0..BLOCKS {
-            let x0 = block_x as f64 * PITCH + STREET_HALF_WIDTH;
-            let y0 = block_y as f64 * PITCH + STREET_HALF_WIDTH;
-            for lot_x in 0..3 {
-                for lot_y in 0..3 {
-                    let middle = lot_x == 1 && lot_y == 1;
-                    if middle && rng.random_bool(0.5) {
-                        continue;
-                    }
-                    // Street-facing sides are set back 0-1.5 m, the others leave a gap.
-                    let mut margin = |faces_street: bool| {
-                        if faces_street {
-                            rng.random_range(0.0..1.5)
-                        } else {
-                            rng.random_range(0.5..2.0)
-                        }
-                    };
-                    let west = x0 + lot_x as f64 * lot + margin(lot_x == 0);
-                    let east = x0 + (lot_x + 1) as f64 * lot - margin(lot_x == 2);
-                    let south = y0 + lot_y as f64 * lot + margin(lot_y == 0);
-                    let north = y0 + (lot_y + 1) as f64 * lot - margin(lot_y == 2);
-                    let footprint = lot_footprint(rng, [west, south], [east, north]);
-                    buildings.push(Building {
-                        name: format!("block-{block_x}-{block_y}-lot-{lot_x}-{lot_y}"),
-                        footprint,
-                        reflectivity: Some(rng.random_range(0.3..0.9)),
-                    });
-                }
-            }
+            let block = city::block_buildings(rng, [block_x, block_y], [3, 3], 0.5, SHAPES);
+            buildings.extend(block.into_iter().map(|(building, _)| building));
         }
     }
     buildings
-}
-
-/// A building filling the box `min`–`max`: a rectangle, an L (one corner cut away) or a
-/// U (a notch in the middle of one side).
-fn lot_footprint(rng: &mut ChaCha8Rng, min: Vec2, max: Vec2) -> Footprint {
-    let center = [0.5 * (min[0] + max[0]), 0.5 * (min[1] + max[1])];
-    let half = [0.5 * (max[0] - min[0]), 0.5 * (max[1] - min[1])];
-    let choice: f64 = rng.random_range(0.0..1.0);
-    // Which side or corner the concavity is on: 0..4.
-    let side = rng.random_range(0..4_u8);
-    if choice < 0.5 {
-        return Footprint::Rect {
-            center,
-            size: [max[0] - min[0], max[1] - min[1]],
-            yaw: 0.0,
-        };
-    }
-    if choice < 0.8 {
-        // L: cut the (+, +) corner of a local frame, then mirror it onto the chosen corner.
-        let (a, b) = (half[0], half[1]);
-        let cut = [
-            rng.random_range(0.35..0.6) * 2.0 * a,
-            rng.random_range(0.35..0.6) * 2.0 * b,
-        ];
-        let local = [
-            [-a, -b],
-            [a, -b],
-            [a, b - cut[1]],
-            [a - cut[0], b - cut[1]],
-            [a - cut[0], b],
-            [-a, b],
-        ];
-        let (sx, sy) = match side {
-            0 => (1.0, 1.0),
-            1 => (-1.0, 1.0),
-            2 => (-1.0, -1.0),
-            _ => (1.0, -1.0),
-        };
-        return Footprint::Polygon(
-            local
-                .iter()
-                .map(|p| [center[0] + sx * p[0], center[1] + sy * p[1]])
-                .collect(),
-        );
-    }
-    // U: a notch in the +v side of a local (u, v) frame, turned onto the chosen side.
-    let (a, b) = if side < 2 {
-        (half[0], half[1])
-    } else {
-        (half[1], half[0])
-    };
-    let notch_half_width = rng.random_range(0.15..0.25) * 2.0 * a;
-    let notch_depth = rng.random_range(0.3..0.6) * 2.0 * b;
-    let local = [
-        [-a, -b],
-        [a, -b],
-        [a, b],
-        [notch_half_width, b],
-        [notch_half_width, b - notch_depth],
-        [-notch_half_width, b - notch_depth],
-        [-notch_half_width, b],
-        [-a, b],
-    ];
-    let place = |p: &Vec2| -> Vec2 {
-        match side {
-            0 => [center[0] + p[0], center[1] + p[1]],
-            1 => [center[0] + p[0], center[1] - p[1]],
-            2 => [center[0] + p[1], center[1] + p[0]],
-            _ => [center[0] - p[1], center[1] + p[0]],
-        }
-    };
-    Footprint::Polygon(local.iter().map(place).collect())
-}
-
-/// The stretches between intersections of every street: `(street, from, to)` in metres
-/// along the street, clear of the intersections.
-fn street_stretches() -> Vec<(Street, f64, f64)> {
-    Street::all()
-        .flat_map(|street| {
-            (0..BLOCKS).map(move |segment| {
-                let start = segment as f64 * PITCH;
-                (
-                    street,
-                    start + INTERSECTION_CLEARANCE,
-                    start + PITCH - INTERSECTION_CLEARANCE,
-                )
-            })
-        })
-        .collect()
-}
-
-/// Poles, trees, bins and bus shelters along every sidewalk, clear of the intersections
-/// and of the mid-block `crossings`; a bus stop adds its no-parking zone.
-fn furniture(
-    rng: &mut ChaCha8Rng,
-    crossings: &[(Street, f64)],
-    no_parking: &mut Vec<NoParking>,
-) -> Vec<Furniture> {
-    let near_crossing = |street: Street, along: f64, clearance: f64| {
-        crossings
-            .iter()
-            .any(|&(s, a)| s == street && (a - along).abs() < clearance)
-    };
-    let mut furniture = Vec::new();
-    for (street, from, to) in street_stretches() {
-        for side in [1.0, -1.0] {
-            let slots = ((to - from) / FURNITURE_SLOT).floor() as usize;
-            let shelter_slot = rng.random_bool(0.12).then_some(slots / 2).filter(|&slot| {
-                !near_crossing(
-                    street,
-                    from + slot as f64 * FURNITURE_SLOT,
-                    1.5 + CROSSING_CLEARANCE,
-                )
-            });
-            for slot in 0..=slots {
-                let along = from + slot as f64 * FURNITURE_SLOT;
-                if near_crossing(street, along, CROSSING_CLEARANCE) {
-                    continue;
-                }
-                if let Some(shelter) = shelter_slot {
-                    if slot == shelter {
-                        furniture.push(Furniture {
-                            kind: FurnitureKind::BusShelter,
-                            position: street.point(along, side * SHELTER_OFFSET),
-                            yaw: street.yaw(),
-                            shape: None,
-                        });
-                        no_parking.push(NoParking {
-                            street,
-                            side,
-                            from: along - 10.0,
-                            to: along + 10.0,
-                        });
-                        continue;
-                    }
-                    if slot.abs_diff(shelter) == 1 {
-                        continue;
-                    }
-                }
-                let kind = if slot % 4 == 0 {
-                    Some(FurnitureKind::Pole)
-                } else {
-                    let draw: f64 = rng.random_range(0.0..1.0);
-                    if draw < 0.35 {
-                        Some(FurnitureKind::Tree)
-                    } else if draw < 0.45 {
-                        Some(FurnitureKind::Bin)
-                    } else {
-                        None
-                    }
-                };
-                if let Some(kind) = kind {
-                    furniture.push(Furniture {
-                        kind,
-                        position: street.point(along, side * FURNITURE_OFFSET),
-                        yaw: 0.0,
-                        shape: None,
-                    });
-                }
-            }
-        }
-    }
-    furniture
-}
-
-/// A closed polyline offset by `distance` to the right of its direction of travel, with
-/// mitred corners.
-fn offset_right(closed: &[Vec2], distance: f64) -> Vec<Vec2> {
-    let n = closed.len();
-    let right_normal = |from: Vec2, to: Vec2| -> Vec2 {
-        let (dx, dy) = (to[0] - from[0], to[1] - from[1]);
-        let length = dx.hypot(dy);
-        [dy / length, -dx / length]
-    };
-    (0..n)
-        .map(|i| {
-            let previous = closed[(i + n - 1) % n];
-            let here = closed[i];
-            let next = closed[(i + 1) % n];
-            let r_in = right_normal(previous, here);
-            let r_out = right_normal(here, next);
-            let denominator = 1.0 + r_in[0] * r_out[0] + r_in[1] * r_out[1];
-            let scale = distance / denominator;
-            [
-                here[0] + (r_in[0] + r_out[0]) * scale,
-                here[1] + (r_in[1] + r_out[1]) * scale,
-            ]
-        })
-        .collect()
-}
-
-/// A route around a closed loop starting part-way along a random edge: the start point,
-/// then every corner, closing back to the start.
-fn loop_route(rng: &mut ChaCha8Rng, corners: &[Vec2]) -> Vec<Vec2> {
-    let n = corners.len();
-    let edge = rng.random_range(0..n);
-    let fraction = rng.random_range(0.1..0.9);
-    let (a, b) = (corners[edge], corners[(edge + 1) % n]);
-    let start = [
-        a[0] + (b[0] - a[0]) * fraction,
-        a[1] + (b[1] - a[1]) * fraction,
-    ];
-    std::iter::once(start)
-        .chain((1..=n).map(|k| corners[(edge + k) % n]))
-        .collect()
-}
-
-/// The corners of a rectangle of street centre lines, counter-clockwise, reversed when
-/// `clockwise`.
-fn street_rectangle(rng: &mut ChaCha8Rng, max_blocks: usize, clockwise: bool) -> Vec<Vec2> {
-    let mut corner = |max_blocks: usize| {
-        let low = rng.random_range(0..BLOCKS);
-        let span = rng.random_range(1..=max_blocks).min(BLOCKS - low);
-        (low as f64 * PITCH, (low + span) as f64 * PITCH)
-    };
-    let (x0, x1) = corner(max_blocks);
-    let (y0, y1) = corner(max_blocks);
-    let mut corners = vec![[x0, y0], [x1, y0], [x1, y1], [x0, y1]];
-    if clockwise {
-        corners.reverse();
-    }
-    corners
 }
 
 /// Cars and bikes looping around rectangles of streets in either direction, some stopping
@@ -453,7 +154,7 @@ fn cars_and_bikes(rng: &mut ChaCha8Rng, agents: &mut Vec<Agent>) {
     for index in 0..CARS + BIKES {
         let car = index < CARS;
         let clockwise = rng.random_bool(0.5);
-        let centre_line = street_rectangle(rng, if car { 3 } else { 2 }, clockwise);
+        let centre_line = street_rectangle(rng, GRID, if car { 3 } else { 2 }, clockwise);
         let lane = offset_right(&centre_line, if car { LANE_OFFSET } else { BIKE_OFFSET });
         let route = loop_route(rng, &lane);
         let speed = if car {
@@ -600,38 +301,6 @@ fn midblock_crossers(rng: &mut ChaCha8Rng) -> (Vec<Agent>, Vec<(Street, f64)>) {
         crossers.push(pedestrian(format!("crosser-{index}"), route, speed, stops));
     }
     (crossers, crossings)
-}
-
-/// Cars parked in a fifth of the parking spaces outside the no-parking zones, facing the
-/// direction of traffic on their side.
-fn parked_cars(rng: &mut ChaCha8Rng, no_parking: &[NoParking]) -> Vec<Parked> {
-    let half_length = 0.5 * 4.5;
-    let mut parked = Vec::new();
-    for (street, from, to) in street_stretches() {
-        for side in [1.0, -1.0] {
-            let spaces = ((to - from) / PARKING_SPACE).floor() as usize;
-            for space in 0..spaces {
-                let along = from + (space as f64 + 0.5) * PARKING_SPACE;
-                let blocked = no_parking.iter().any(|zone| {
-                    zone.street == street
-                        && zone.side == side
-                        && along + half_length > zone.from
-                        && along - half_length < zone.to
-                });
-                if blocked || !rng.random_bool(0.2) {
-                    continue;
-                }
-                let jitter = rng.random_range(-0.6..0.6);
-                parked.push(Parked {
-                    position: street.point(along + jitter, side * PARKING_OFFSET),
-                    yaw: wrap_angle(street.yaw() + if side > 0.0 { PI } else { 0.0 }),
-                    shape: None,
-                    reflectivity: Some(rng.random_range(0.15..0.8)),
-                });
-            }
-        }
-    }
-    parked
 }
 
 /// The ego's route: east along street 1, north, west along street 2, ... six streets, then
