@@ -134,6 +134,23 @@ enum Command {
         #[command(flatten)]
         viz: DetectViz,
     },
+    /// Write a procedurally generated city as a scenario file: a street grid with
+    /// buildings, furniture, parked cars, traffic lights, traffic and an ego route. Same
+    /// options, same file.
+    Generate {
+        /// Seed of the city (and of the scenario).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Blocks as WxH (1 to 30 each).
+        #[arg(long, default_value = "4x4", value_parser = parse_blocks)]
+        blocks: (usize, usize),
+        /// Traffic level: none, light, medium or heavy.
+        #[arg(long, default_value = "medium")]
+        traffic: sim::generate::Traffic,
+        /// Output file (standard output when omitted).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Measure throughput on this machine (reference city, one thread each).
     Bench {
         /// Print the figures as JSON.
@@ -256,7 +273,50 @@ fn dispatch(command: Command) -> Result<(), Failure> {
             viz,
         } => Ok(detect_cmd(&input, &out, config.as_deref(), prior, &viz)?),
         Command::Bench { json, scans } => Ok(bench_cmd(json, scans)?),
+        Command::Generate {
+            seed,
+            blocks,
+            traffic,
+            out,
+        } => Ok(generate_cmd(seed, blocks, traffic, out.as_deref())?),
     }
+}
+
+fn parse_blocks(text: &str) -> Result<(usize, usize), String> {
+    sim::generate::parse_blocks(text).map_err(|e| e.to_string())
+}
+
+fn generate_cmd(
+    seed: u64,
+    blocks: (usize, usize),
+    traffic: sim::generate::Traffic,
+    out: Option<&Path>,
+) -> Result<()> {
+    let options = sim::generate::CityOptions {
+        seed,
+        blocks,
+        traffic,
+    };
+    let scenario = sim::generate::generate(&options)?;
+    let text = sim::generate::to_ron(&scenario);
+    match out {
+        Some(path) => {
+            urbanscan::testing::write_atomically(path, &text)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            eprintln!(
+                "{}: {} buildings, {} agents, {} parked cars, {} traffic lights, {:.0} s -> {}",
+                scenario.name,
+                scenario.world.buildings.len(),
+                scenario.agents.len(),
+                scenario.world.parked.len(),
+                scenario.world.traffic_lights.len(),
+                scenario.duration,
+                path.display()
+            );
+        }
+        None => print!("{text}"),
+    }
+    Ok(())
 }
 
 /// The `--set KEY=VALUE` arguments.

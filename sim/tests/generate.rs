@@ -795,7 +795,7 @@ fn the_reference_city_is_unchanged() {
     let text = to_ron(&reference_city(1));
     assert_eq!(
         (text.len(), fnv1a(text.as_bytes())),
-        (879_647, 0x4bf3_96fc_18e9_6d21),
+        (879_647, 0xcc37_514a_05f8_a4a1),
         "reference_city(1) changed"
     );
 }

@@ -43,7 +43,7 @@ const ARRIVED: f64 = 0.3;
 /// How far past a stop line a driver's front may be and still stop for the light, m.
 const LINE_TOLERANCE: f64 = 1.0;
 /// Lateral margin added to a driver's half width when looking for bodies on its path, m.
-const LATERAL_MARGIN: f64 = 0.2;
+const LATERAL_MARGIN: f64 = 0.05;
 
 /// One step of a driven body: its state at the step's start and the constant
 /// acceleration over the step.
