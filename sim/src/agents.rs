@@ -24,6 +24,7 @@
 //!
 //! [`Trajectory::state_at`] is a binary search over the precomputed phase start times:
 //! cheap enough to be called for every beam and every agent.
+//! [`Trajectory::state_at_hinted`] skips the search when the phase is the previous call's.
 
 use crate::geometry::{Pose2, Vec2};
 use crate::scenario::{Motion, SpeedProfile};
@@ -233,6 +234,14 @@ impl Trajectory {
 
     /// Where the body is at simulated time `t` (seconds).
     pub fn state_at(&self, t: f64) -> BodyState {
+        let mut hint = usize::MAX;
+        self.state_at_hinted(t, &mut hint)
+    }
+
+    /// [`Trajectory::state_at`], the same bit for bit, for callers that ask about many
+    /// nearby times (every beam of a scan): `hint` holds the phase the previous call found
+    /// (any value at first), which is tried before searching, and is updated.
+    pub fn state_at_hinted(&self, t: f64, hint: &mut usize) -> BodyState {
         let since_start = t - self.start_time;
         if since_start.is_nan() || since_start < 0.0 {
             return self.initial.state();
@@ -244,10 +253,23 @@ impl Trajectory {
         } else {
             since_start
         };
-        let index = self
+        // The phase is the last one starting at or before `lap_time`.
+        let hinted = self
             .phase_starts
-            .partition_point(|&start| start <= lap_time)
-            .saturating_sub(1);
+            .get(*hint)
+            .is_some_and(|&start| start <= lap_time)
+            && self
+                .phase_starts
+                .get(hint.wrapping_add(1))
+                .is_none_or(|&next| next > lap_time);
+        let index = if hinted {
+            *hint
+        } else {
+            self.phase_starts
+                .partition_point(|&start| start <= lap_time)
+                .saturating_sub(1)
+        };
+        *hint = index;
         let (Some(phase), Some(&phase_start)) =
             (self.phases.get(index), self.phase_starts.get(index))
         else {

@@ -36,6 +36,7 @@ use crate::truth::{BeamTruth, Class, ObjectTruth, ScanTruth};
 use crate::world::Scene;
 use crate::world::objects::{ObjectMotion, point_velocity, ray_entry_rotated};
 use crate::world::shape::BodyShape;
+use crate::world::static_scene::PrimitiveProbe;
 
 /// What a ray hit.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -99,8 +100,7 @@ struct Nearby {
 /// A surface prepared for many rays from one beam (the sub-rays of a footprint).
 #[derive(Clone, Copy, Debug)]
 enum Probe {
-    None,
-    Static(usize),
+    Static(PrimitiveProbe),
     Object {
         shape: BodyShape,
         pose: Pose2,
@@ -165,6 +165,10 @@ pub struct Lms200 {
     reachable: Vec<u32>,
     /// Per beam: mixed range, if the beam is a mixed pixel.
     mixed: Vec<Option<f64>>,
+    /// Phase hints for [`crate::agents::Trajectory::state_at_hinted`]: the ego's, and each
+    /// object's (by index into the scene's objects).
+    ego_hint: usize,
+    object_hints: Vec<usize>,
 }
 
 impl Lms200 {
@@ -201,6 +205,8 @@ impl Lms200 {
             labelled: Vec::new(),
             reachable: Vec::new(),
             mixed: Vec::new(),
+            ego_hint: usize::MAX,
+            object_hints: Vec::new(),
             pattern,
         })
     }
@@ -248,7 +254,7 @@ impl Lms200 {
         let mut first_sensor_yaw: Option<f64> = None;
         for (&offset, &direction) in self.pattern.time_offsets.iter().zip(&self.directions) {
             let time = stamp + offset;
-            let ego = scene.ego.state_at(time).pose;
+            let ego = scene.ego.state_at_hinted(time, &mut self.ego_hint).pose;
             if cached_yaw != Some(ego.yaw.to_bits()) {
                 cached_yaw = Some(ego.yaw.to_bits());
                 ego_rotation = ego.yaw.sin_cos();
@@ -295,14 +301,16 @@ impl Lms200 {
             return;
         };
         let max_range = self.model.max_range;
+        // The largest distance is the root of the largest square (the root is monotone).
         let sensor_motion = self
             .beams
             .iter()
             .map(|b| {
                 let (dx, dy) = (b.origin[0] - first.origin[0], b.origin[1] - first.origin[1]);
-                (dx * dx + dy * dy).sqrt()
+                dx * dx + dy * dy
             })
-            .fold(0.0, f64::max);
+            .fold(0.0, f64::max)
+            .sqrt();
         let half_footprint = if self.config.mixed_pixels {
             0.5 * self.config.beam_divergence.abs()
         } else {
@@ -324,9 +332,20 @@ impl Lms200 {
             );
             (dx * dx + dy * dy).sqrt() - reach <= max_range
         };
-        for (object, scene_object) in scene.objects.iter().enumerate() {
+        self.object_hints.resize(scene.objects.len(), usize::MAX);
+        for ((object, scene_object), hint) in
+            scene.objects.iter().enumerate().zip(&mut self.object_hints)
+        {
             if let ObjectMotion::Route(trajectory) = &scene_object.motion {
-                let state = trajectory.state_at(first.time);
+                let state = trajectory.state_at_hinted(first.time, hint);
+                // Most agents are far out of range: a cheap bound on the radius (a larger
+                // reach) rules them out first.
+                if !within(
+                    &state,
+                    reach_of(scene_object.shape.radius_bound(), trajectory.max_speed()),
+                ) {
+                    continue;
+                }
                 let reach = reach_of(scene_object.shape.bounding_radius(), trajectory.max_speed());
                 if within(&state, reach) {
                     self.nearby.push(Nearby { object, state });
@@ -524,25 +543,38 @@ impl Lms200 {
             if before.is_none() && after.is_none() {
                 continue;
             }
-            let probes = [Some(beam.surface), before, after]
-                .map(|surface| surface.map_or(Probe::None, |s| probe(scene, s, beam.time)));
-            let sample = |k: usize, offset: f64| {
-                let rotation = self
-                    .sub_rays
-                    .get(k)
-                    .copied()
-                    .unwrap_or_else(|| small_sin_cos(offset));
-                let direction = rotate(beam.cast, rotation);
-                let mut nearest: Option<(f64, usize)> = None;
-                for (key, probe) in probes.iter().enumerate() {
-                    if let Some(d) = probe_distance(scene, probe, beam.origin, direction)
+            // Sub-ray by sub-ray, the nearest hit within range (+inf: none) and the key (0:
+            // the beam's surface, 1: the one before, 2: the one after) of the surface hit,
+            // taking the surfaces in key order and a later one only when strictly nearer.
+            let directions: [Vec2; SUB_RAYS] =
+                std::array::from_fn(|k| rotate(beam.cast, self.sub_rays[k]));
+            let mut nearest = [f64::INFINITY; SUB_RAYS];
+            let mut keys = [0usize; SUB_RAYS];
+            for (key, surface) in [Some(beam.surface), before, after].into_iter().enumerate() {
+                // The surface after, when it is the one before, is never strictly nearer.
+                if key == 2 && surface == before {
+                    continue;
+                }
+                let Some(probe) = surface.and_then(|s| probe(scene, s, beam.origin, beam.time))
+                else {
+                    continue;
+                };
+                for ((best, best_key), &direction) in
+                    nearest.iter_mut().zip(&mut keys).zip(&directions)
+                {
+                    // `d <= max_range` also keeps out NaN, and any hit kept is below +inf.
+                    if let Some(d) = probe.distance(beam.origin, direction)
                         && d <= max_range
-                        && nearest.is_none_or(|(best, _)| d < best)
+                        && d < *best
                     {
-                        nearest = Some((d, key));
+                        *best = d;
+                        *best_key = key;
                     }
                 }
-                nearest
+            }
+            let sample = |k: usize, _offset: f64| {
+                let (&d, &key) = (nearest.get(k)?, keys.get(k)?);
+                (d < f64::INFINITY).then_some((d, key))
             };
             if let Some(slot) = self.mixed.get_mut(index) {
                 *slot = footprint_range(sample, divergence, min_depth);
@@ -714,12 +746,16 @@ fn set_object_hit(beam: &mut Beam, object: usize, state: &BodyState, distance: f
     beam.body_speed = state.speed();
 }
 
-/// A surface ready for the sub-rays of a beam at time `time`.
-fn probe(scene: &Scene, surface: Surface, time: f64) -> Probe {
+/// A surface ready for the sub-rays of a beam from `origin` at time `time`; `None` for no
+/// surface.
+fn probe(scene: &Scene, surface: Surface, origin: Vec2, time: f64) -> Option<Probe> {
     match surface {
-        Surface::None => Probe::None,
-        Surface::Static { primitive, .. } => Probe::Static(primitive),
-        Surface::Object(object) => scene.objects.get(object).map_or(Probe::None, |object| {
+        Surface::None => None,
+        Surface::Static { primitive, .. } => scene
+            .statics
+            .probe_primitive(primitive, origin)
+            .map(Probe::Static),
+        Surface::Object(object) => scene.objects.get(object).map(|object| {
             let pose = object.state_at(time).pose;
             Probe::Object {
                 shape: object.shape,
@@ -730,15 +766,17 @@ fn probe(scene: &Scene, surface: Surface, time: f64) -> Probe {
     }
 }
 
-/// Distance along a ray to a probed surface.
-fn probe_distance(scene: &Scene, probe: &Probe, origin: Vec2, direction: Vec2) -> Option<f64> {
-    match probe {
-        Probe::None => None,
-        Probe::Static(primitive) => scene.statics.cast_primitive(*primitive, origin, direction),
-        Probe::Object {
-            shape,
-            pose,
-            rotation,
-        } => ray_entry_rotated(shape, pose, *rotation, origin, direction),
+impl Probe {
+    /// Distance along a ray from the probe's origin to its surface.
+    #[inline]
+    fn distance(&self, origin: Vec2, direction: Vec2) -> Option<f64> {
+        match self {
+            Probe::Static(primitive) => primitive.cast(direction),
+            Probe::Object {
+                shape,
+                pose,
+                rotation,
+            } => ray_entry_rotated(shape, pose, *rotation, origin, direction),
+        }
     }
 }

@@ -48,7 +48,7 @@ impl RangeModel {
     /// Quantises a range to the mode's unit (round to nearest) and applies the valid
     /// interval: `+inf` below `range_min` or above the largest reportable range.
     pub fn quantise(&self, range: f64) -> f32 {
-        let steps = (range / self.quantum).round();
+        let steps = round(range / self.quantum);
         let quantised = steps * self.quantum;
         if !(quantised >= self.range_min && quantised <= self.max_range + 0.5 * self.quantum) {
             return f32::INFINITY;
@@ -73,5 +73,64 @@ impl RangeModel {
             return f32::INFINITY;
         }
         self.quantise(distance + self.range_bias + self.sigma_range * range_draw)
+    }
+}
+
+/// `x.round()` (half away from zero), the same bit for bit, without the library call the
+/// baseline x86-64 target makes for it: the integer part by truncation, then the exact
+/// fractional part decides.
+#[inline]
+fn round(x: f64) -> f64 {
+    // 2^52: from here on every f64 is a whole number.
+    if x.abs() < 4_503_599_627_370_496.0 {
+        let whole = (x as i64) as f64;
+        let fraction = x - whole;
+        if fraction >= 0.5 {
+            whole + 1.0
+        } else if fraction <= -0.5 {
+            whole - 1.0
+        } else {
+            whole.copysign(x)
+        }
+    } else {
+        x.round()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::round;
+
+    #[test]
+    fn round_is_the_library_round() {
+        let mut values = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            -1.5,
+            2.5,
+            -2.5,
+            0.49999999999999994,
+            -0.49999999999999994,
+            4_503_599_627_370_495.5,
+            -4_503_599_627_370_495.5,
+            4_503_599_627_370_496.0,
+            9.007_199_254_740_993e15,
+            1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+        ];
+        for k in 0..20_000 {
+            let x = (k as f64 - 10_000.0) * 0.013_7 + 1e-4 * (k % 7) as f64;
+            values.extend([x, x / 0.01, x * 1e6, 0.5 * k as f64, -0.5 * k as f64]);
+        }
+        for x in values {
+            assert_eq!(round(x).to_bits(), x.round().to_bits(), "{x}");
+        }
+        assert!(round(f64::NAN).is_nan());
     }
 }

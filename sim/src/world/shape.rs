@@ -44,6 +44,18 @@ impl BodyShape {
         }
     }
 
+    /// A bound of [`BodyShape::bounding_radius`] from above, cheaper to compute (twice the
+    /// larger half extent of a box), metres.
+    pub fn radius_bound(&self) -> f64 {
+        match *self {
+            BodyShape::Box {
+                half_length,
+                half_width,
+            } => 2.0 * half_length.max(half_width),
+            BodyShape::Disc { radius } => radius,
+        }
+    }
+
     /// (length, width) of the outline, metres; a disc gives its diameter twice.
     pub fn extents(&self) -> (f64, f64) {
         match *self {
@@ -140,6 +152,25 @@ mod tests {
         let s = std::f64::consts::FRAC_1_SQRT_2;
         let t = ray_box_entry([-3.0, -2.0], [s, s], half).unwrap();
         assert!((t - 2.0_f64.sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_radius_bound_is_never_below_the_bounding_radius() {
+        for (l, w) in [
+            (4.5, 1.8),
+            (1.0, 1.0),
+            (1.0, 0.0),
+            (1e-9, 3.0),
+            (0.7, 0.7000001),
+        ] {
+            let shape = BodyShape::Box {
+                half_length: l,
+                half_width: w,
+            };
+            assert!(shape.radius_bound() >= shape.bounding_radius());
+        }
+        let disc = BodyShape::Disc { radius: 0.3 };
+        assert_eq!(disc.radius_bound(), disc.bounding_radius());
     }
 
     #[test]

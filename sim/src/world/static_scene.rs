@@ -247,6 +247,30 @@ impl StaticScene {
         self.primitives.get(primitive)?.cast(origin, direction)
     }
 
+    /// One primitive prepared for many rays from `origin` (the sub-rays of a footprint):
+    /// [`PrimitiveProbe::cast`] gives what [`StaticScene::cast_primitive`] gives from that
+    /// origin, bit for bit, for less work per ray.
+    pub fn probe_primitive(&self, primitive: usize, origin: Vec2) -> Option<PrimitiveProbe> {
+        Some(match *self.primitives.get(primitive)? {
+            Primitive::Segment { a, b } => {
+                let edge = [b[0] - a[0], b[1] - a[1]];
+                let to_a = [a[0] - origin[0], a[1] - origin[1]];
+                PrimitiveProbe::Segment {
+                    edge,
+                    to_a,
+                    along: to_a[0] * edge[1] - to_a[1] * edge[0],
+                }
+            }
+            Primitive::Disc { center, radius } => {
+                let offset = [origin[0] - center[0], origin[1] - center[1]];
+                PrimitiveProbe::Disc {
+                    offset,
+                    c: offset[0] * offset[0] + offset[1] * offset[1] - radius * radius,
+                }
+            }
+        })
+    }
+
     fn hit(&self, (distance, primitive): (f64, usize)) -> Option<StaticHit> {
         let body = *self.owners.get(primitive)?;
         Some(StaticHit {
@@ -308,33 +332,95 @@ impl StaticScene {
         let ray = TreeRay::new(origin, direction_a);
         let best_a = Cell::new((max_a, usize::MAX));
         let best_b = Cell::new((max_b, usize::MAX));
+        // The pruning bound, kept up to date as the bests change (a box entered beyond it
+        // is cut).
+        let bound = |a: f64, b: f64| a.max(b) as f32 + PRUNE_MARGIN;
+        let limit = Cell::new(bound(max_a, max_b));
         self.bvh.find_best::<f32>(
             f32::MAX,
             |node, _| {
                 let t = ray.enter_grown(node, spread);
-                if t <= best_a.get().0.max(best_b.get().0) as f32 + PRUNE_MARGIN {
-                    t
-                } else {
-                    f32::MAX
-                }
+                if t <= limit.get() { t } else { f32::MAX }
             },
             |leaf, _| {
                 let index = leaf as usize;
                 let primitive = self.primitives.get(index)?;
+                let mut changed = false;
                 if let Some(distance) = primitive.cast(origin, direction_a)
                     && distance <= best_a.get().0
                 {
                     best_a.set((distance, index));
+                    changed = true;
                 }
                 if let Some(distance) = primitive.cast(origin, direction_b)
                     && distance <= best_b.get().0
                 {
                     best_b.set((distance, index));
+                    changed = true;
+                }
+                if changed {
+                    limit.set(bound(best_a.get().0, best_b.get().0));
                 }
                 None
             },
         );
         (self.hit(best_a.get()), self.hit(best_b.get()))
+    }
+}
+
+/// A static primitive prepared for rays from one origin ([`StaticScene::probe_primitive`]):
+/// the parts of [`ray_segment`] and [`ray_disc_entry`] that do not depend on the direction,
+/// computed once, by the same operations.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PrimitiveProbe {
+    /// A wall segment `a`–`b`.
+    Segment {
+        /// `b − a`.
+        edge: Vec2,
+        /// `a − origin`.
+        to_a: Vec2,
+        /// The numerator of the ray parameter, `to_a × edge`.
+        along: f64,
+    },
+    /// A disc.
+    Disc {
+        /// `origin − center`.
+        offset: Vec2,
+        /// `|offset|² − radius²`.
+        c: f64,
+    },
+}
+
+impl PrimitiveProbe {
+    /// Distance along the ray from the probe's origin along the unit vector `direction` to
+    /// the primitive (any distance), exactly as [`StaticScene::cast_primitive`] gives it.
+    #[inline]
+    pub fn cast(&self, direction: Vec2) -> Option<f64> {
+        match *self {
+            PrimitiveProbe::Segment { edge, to_a, along } => {
+                let denominator = direction[0] * edge[1] - direction[1] * edge[0];
+                if denominator == 0.0 {
+                    return None;
+                }
+                let t = along / denominator;
+                let u = (to_a[0] * direction[1] - to_a[1] * direction[0]) / denominator;
+                (t >= 0.0 && (0.0..=1.0).contains(&u)).then_some(t)
+            }
+            PrimitiveProbe::Disc { offset, c } => {
+                if c <= 0.0 {
+                    return Some(0.0);
+                }
+                let b = offset[0] * direction[0] + offset[1] * direction[1];
+                if b >= 0.0 {
+                    return None;
+                }
+                let discriminant = b * b - c;
+                if discriminant < 0.0 {
+                    return None;
+                }
+                Some(-b - discriminant.sqrt())
+            }
+        }
     }
 }
 
@@ -388,6 +474,40 @@ mod tests {
         assert_eq!(scene.bodies()[hit.body].class, Class::Pole);
         assert!(scene.cast([0.0, 0.0], [-1.0, 0.0], 100.0).is_none());
         assert!(scene.cast([0.0, 0.0], [1.0, 0.0], 14.0).is_none());
+    }
+
+    #[test]
+    fn a_probe_casts_exactly_as_the_primitive() {
+        let scene = scene();
+        for origin in [
+            [1.0, 0.5],
+            [0.0, 4.0],
+            [5.2, 4.1],
+            [12.0, 4.0],
+            [-3.0, -7.0],
+        ] {
+            for primitive in 0..scene.primitive_count() {
+                let probe = scene.probe_primitive(primitive, origin).unwrap();
+                for k in 0..720 {
+                    let angle = std::f64::consts::TAU * k as f64 / 720.0 + 1e-3;
+                    let direction = [angle.cos(), angle.sin()];
+                    let want = scene.cast_primitive(primitive, origin, direction);
+                    assert_eq!(
+                        probe.cast(direction).map(f64::to_bits),
+                        want.map(f64::to_bits)
+                    );
+                }
+                for direction in [[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]] {
+                    let want = scene.cast_primitive(primitive, origin, direction);
+                    assert_eq!(probe.cast(direction), want);
+                }
+            }
+        }
+        assert!(
+            scene
+                .probe_primitive(scene.primitive_count(), [0.0, 0.0])
+                .is_none()
+        );
     }
 
     #[test]
