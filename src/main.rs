@@ -575,17 +575,26 @@ fn run_cmd(
     }
     let checks = urbanscan::expect::evaluate(&sc, &rep, &expectations, &outcome.registration);
     let result = urbanscan::testing::ScenarioResult {
-        file: scenario.map_or_else(|| defaults::DEFAULT_SCENARIO_NAME.to_string(), |p| p.display().to_string()),
+        file: scenario.map_or_else(
+            || defaults::DEFAULT_SCENARIO_NAME.to_string(),
+            |p| p.display().to_string(),
+        ),
         scenario: sc.name.clone(),
         frames: outcome.frames,
         wall_s: rep.timing.wall_s,
         checks,
     };
-    print!("{}", urbanscan::testing::table(std::slice::from_ref(&result)));
+    print!(
+        "{}",
+        urbanscan::testing::table(std::slice::from_ref(&result))
+    );
     if result.passed() {
         Ok(())
     } else {
-        Err(Failure::Check(format!("{}: an expectation does not hold", sc.name)))
+        Err(Failure::Check(format!(
+            "{}: an expectation does not hold",
+            sc.name
+        )))
     }
 }
 
@@ -600,7 +609,9 @@ fn test_cmd(
 ) -> Result<(), Failure> {
     let files = urbanscan::testing::scenario_files(paths).context("cannot list the scenarios")?;
     if files.is_empty() {
-        return Err(Failure::Error(anyhow::anyhow!("no scenario file under the given paths")));
+        return Err(Failure::Error(anyhow::anyhow!(
+            "no scenario file under the given paths"
+        )));
     }
     // Every file must load before anything runs; `--set` applies where declared.
     let mut scenarios = Vec::new();
@@ -630,7 +641,9 @@ fn test_cmd(
         }
     }
     for key in overrides.keys().filter(|k| !used.contains(*k)) {
-        errors.push(format!("--set {key}: no scenario declares a parameter `{key}`"));
+        errors.push(format!(
+            "--set {key}: no scenario declares a parameter `{key}`"
+        ));
     }
     if !errors.is_empty() {
         return Err(Failure::Error(anyhow::anyhow!(errors.join("\n"))));
@@ -650,7 +663,10 @@ fn test_cmd(
             .with_context(|| format!("cannot write {}", path.display()))?;
     }
     let checks: usize = results.iter().map(|r| r.checks.len()).sum();
-    let failed: usize = results.iter().map(|r| r.checks.iter().filter(|c| !c.passed).count()).sum();
+    let failed: usize = results
+        .iter()
+        .map(|r| r.checks.iter().filter(|c| !c.passed).count())
+        .sum();
     let skipped = results.iter().filter(|r| r.checks.is_empty()).count();
     println!(
         "{} scenario(s): {} expectation(s), {} failed; {skipped} scenario(s) without expectations skipped",
@@ -659,7 +675,9 @@ fn test_cmd(
         failed
     );
     if failed > 0 {
-        Err(Failure::Check(format!("{failed} expectation(s) do not hold")))
+        Err(Failure::Check(format!(
+            "{failed} expectation(s) do not hold"
+        )))
     } else {
         Ok(())
     }

@@ -152,7 +152,9 @@ fn check(scenario: &Scenario) -> Vec<Issue> {
     if ego_motion_ok && shape_ok(&ego.outline_shape()) {
         obstacles.check_start(&ego.motion(), &ego.outline_shape(), "ego", &mut issues);
         // No agent may start overlapping the ego either.
-        let start = Trajectory::new(&ego.motion()).state_at(f64::NEG_INFINITY).pose;
+        let start = Trajectory::new(&ego.motion())
+            .state_at(f64::NEG_INFINITY)
+            .pose;
         let outline = Outline::of_shape(&ego.outline_shape(), &start);
         obstacles.items.push(Obstacle {
             path: "ego".to_string(),
