@@ -94,3 +94,37 @@ pub fn bench(scans: usize) -> Result<BenchFigures, RunError> {
         beams,
     })
 }
+
+/// The figures of the ten-minute drive: the whole reference city's 600 s run through the
+/// streaming pipeline (simulator and detector on their own threads), scored.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct DriveFigures {
+    /// Scans simulated, detected and scored.
+    pub scans: u64,
+    /// Wall time of the whole run, seconds.
+    pub wall_s: f64,
+    /// Scans per second of wall time.
+    pub loop_scans_per_s: f64,
+}
+
+/// Runs the reference city's whole drive (600 s at 37.5 Hz: 22,500 scans) as
+/// `urbanscan run` would, and times it.
+pub fn drive() -> Result<DriveFigures, RunError> {
+    let scenario = sim::reference::reference_city(1);
+    let start = Instant::now();
+    let outcome = crate::run::run(
+        &scenario,
+        &crate::run::RunOptions::default(),
+        &mut crate::run::NoObserver,
+    )?;
+    let wall_s = start.elapsed().as_secs_f64();
+    Ok(DriveFigures {
+        scans: outcome.frames,
+        wall_s,
+        loop_scans_per_s: if wall_s > 0.0 {
+            outcome.frames as f64 / wall_s
+        } else {
+            0.0
+        },
+    })
+}

@@ -159,6 +159,10 @@ enum Command {
         /// Scans per measurement.
         #[arg(long, default_value_t = 3000)]
         scans: usize,
+        /// Instead, time the reference city's whole ten-minute drive (22,500 scans)
+        /// through the streaming pipeline, as `urbanscan run` runs it.
+        #[arg(long)]
+        drive: bool,
     },
 }
 
@@ -272,7 +276,7 @@ fn dispatch(command: Command) -> Result<(), Failure> {
             prior,
             viz,
         } => Ok(detect_cmd(&input, &out, config.as_deref(), prior, &viz)?),
-        Command::Bench { json, scans } => Ok(bench_cmd(json, scans)?),
+        Command::Bench { json, scans, drive } => Ok(bench_cmd(json, scans, drive)?),
         Command::Generate {
             seed,
             blocks,
@@ -658,6 +662,7 @@ fn test_cmd(
         results.push(outcome.map_err(anyhow::Error::from)?);
     }
     print!("{}", urbanscan::testing::table(&results));
+    print!("{}", urbanscan::testing::failures(&results));
     if let Some(path) = junit {
         urbanscan::testing::write_atomically(path, &urbanscan::testing::junit(&results))
             .with_context(|| format!("cannot write {}", path.display()))?;
@@ -752,7 +757,19 @@ fn eval_cmd(
     Ok(())
 }
 
-fn bench_cmd(json: bool, scans: usize) -> Result<()> {
+fn bench_cmd(json: bool, scans: usize, drive: bool) -> Result<()> {
+    if drive {
+        let d = urbanscan::bench::drive()?;
+        if json {
+            println!("{}", serde_json::to_string_pretty(&d)?);
+        } else {
+            println!(
+                "reference city, ten-minute drive: {} scans simulated, detected and scored in {:.1} s wall ({:.0} scans/s)",
+                d.scans, d.wall_s, d.loop_scans_per_s
+            );
+        }
+        return Ok(());
+    }
     if scans == 0 {
         bail!("--scans must be at least 1");
     }

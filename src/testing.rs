@@ -123,6 +123,20 @@ pub fn table(results: &[ScenarioResult]) -> String {
     out
 }
 
+/// One line per failed expectation saying why: `scenario: expectation: detail`.
+pub fn failures(results: &[ScenarioResult]) -> String {
+    let mut out = String::new();
+    for result in results {
+        for check in result.checks.iter().filter(|c| !c.passed) {
+            out.push_str(&format!(
+                "FAIL {}: {} {}: {}\n",
+                result.scenario, check.expectation, check.bound, check.detail
+            ));
+        }
+    }
+    out
+}
+
 /// Escapes text for an XML attribute or element.
 fn xml(text: &str) -> String {
     let mut out = String::with_capacity(text.len());

@@ -68,6 +68,10 @@ fn expectations_pass_fail_and_the_junit_report_reads_back() {
             .to_string()
     };
     assert!(row("collisions").ends_with("FAIL"), "{stdout}");
+    assert!(
+        row("FAIL fails: collisions <= 0: measured").contains("expected <= 0"),
+        "{stdout}"
+    );
     assert!(row("oncoming detected").ends_with("pass"), "{stdout}");
     assert!(row("(no expectations)").ends_with("skipped"), "{stdout}");
     // The measured collision count is shown beside its bound.
@@ -75,7 +79,7 @@ fn expectations_pass_fail_and_the_junit_report_reads_back() {
     let measured: f64 = collisions
         .split_whitespace()
         .rev()
-        .nth(2)
+        .nth(3)
         .unwrap()
         .parse()
         .unwrap();
