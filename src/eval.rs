@@ -31,7 +31,7 @@ pub struct EvalReport {
     pub overall: Report,
 }
 
-fn merge_outcomes(name: &str, outcomes: &[RunOutcome]) -> Option<RunOutcome> {
+pub fn merge_outcomes(name: &str, outcomes: &[RunOutcome]) -> Option<RunOutcome> {
     let first = outcomes.first()?;
     let mut acc = first.clone();
     acc.scenario = name.to_string();

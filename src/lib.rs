@@ -18,6 +18,7 @@ pub mod run;
 pub mod score;
 pub mod simulate;
 pub mod stats;
+pub mod sweep;
 pub mod testing;
 pub mod viz;
 

@@ -134,6 +134,51 @@ enum Command {
         #[command(flatten)]
         viz: DetectViz,
     },
+    /// Sweep ego and target speeds (and scan rates) over a scenario template: where does
+    /// detection break down? Writes results.csv/json, tpr.svg, registration.svg,
+    /// limits.txt and timing.json; finished cells are cached, so a rerun resumes.
+    Sweep {
+        /// The template: a scenario using `$ego.speed`, `$target.speed` (m/s) and, to sweep
+        /// scan rates, `$sensor.scan_rate` (Hz).
+        scenario: PathBuf,
+        /// Ego speeds, km/h: start:stop:step (stop included) or a comma list.
+        #[arg(long)]
+        ego_speed: String,
+        /// Target speeds, km/h: start:stop:step or a comma list.
+        #[arg(long)]
+        target_speed: String,
+        /// Scan rates, Hz, comma list (the LMS200 allows 75/k).
+        #[arg(long)]
+        scan_rate: Option<String>,
+        /// Seeds per cell: the template's seed and the N - 1 after it.
+        #[arg(long, default_value_t = 1)]
+        seeds: u64,
+        /// Simulated duration of each run, seconds (overrides the template's).
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Set another template parameter: KEY=VALUE, repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Detector configuration (RON).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Breakdown bound: probabilistic TPR below this.
+        #[arg(long, default_value_t = 0.8)]
+        tpr_bound: f64,
+        /// Breakdown bound: 95th-percentile registration error above this, metres.
+        #[arg(long, default_value_t = 0.3)]
+        registration_bound: f64,
+        /// Cast all beams of a scan at once (an idealised scanner, to show the effect of
+        /// the LMS200's per-beam timing).
+        #[arg(long)]
+        simultaneous_beams: bool,
+        /// Worker threads (default: one per core). Results do not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Output directory (kept between runs: it holds the cache).
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Write a procedurally generated city as a scenario file: a street grid with
     /// buildings, furniture, parked cars, traffic lights, traffic and an ego route. Same
     /// options, same file.
@@ -277,6 +322,47 @@ fn dispatch(command: Command) -> Result<(), Failure> {
             viz,
         } => Ok(detect_cmd(&input, &out, config.as_deref(), prior, &viz)?),
         Command::Bench { json, scans, drive } => Ok(bench_cmd(json, scans, drive)?),
+        Command::Sweep {
+            scenario,
+            ego_speed,
+            target_speed,
+            scan_rate,
+            seeds,
+            duration,
+            set,
+            config,
+            tpr_bound,
+            registration_bound,
+            simultaneous_beams,
+            threads,
+            out,
+        } => {
+            let plan = urbanscan::sweep::SweepPlan {
+                ego_speeds_kmh: urbanscan::sweep::parse_values(&ego_speed, "--ego-speed")
+                    .map_err(anyhow::Error::msg)?,
+                target_speeds_kmh: urbanscan::sweep::parse_values(&target_speed, "--target-speed")
+                    .map_err(anyhow::Error::msg)?,
+                scan_rates_hz: match scan_rate {
+                    Some(text) => urbanscan::sweep::parse_values(&text, "--scan-rate")
+                        .map_err(anyhow::Error::msg)?,
+                    None => Vec::new(),
+                },
+                seeds: Vec::new(),
+                overrides: overrides(&set)?,
+                simultaneous_beams,
+                tpr_bound,
+                registration_bound_m: registration_bound,
+            };
+            Ok(sweep_cmd(
+                &scenario,
+                plan,
+                seeds,
+                duration,
+                config.as_deref(),
+                threads,
+                &out,
+            )?)
+        }
         Command::Generate {
             seed,
             blocks,
@@ -284,6 +370,76 @@ fn dispatch(command: Command) -> Result<(), Failure> {
             out,
         } => Ok(generate_cmd(seed, blocks, traffic, out.as_deref())?),
     }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn sweep_cmd(
+    scenario: &Path,
+    mut plan: urbanscan::sweep::SweepPlan,
+    seeds: u64,
+    duration: Option<f64>,
+    config: Option<&Path>,
+    threads: Option<usize>,
+    out: &Path,
+) -> Result<()> {
+    if seeds == 0 {
+        bail!("--seeds must be at least 1");
+    }
+    if !(0.0..=1.0).contains(&plan.tpr_bound) {
+        bail!("--tpr-bound must be in [0, 1], got {}", plan.tpr_bound);
+    }
+    if !(plan.registration_bound_m.is_finite() && plan.registration_bound_m > 0.0) {
+        bail!(
+            "--registration-bound must be a positive distance, got {}",
+            plan.registration_bound_m
+        );
+    }
+    let name = scenario.display().to_string();
+    let text = std::fs::read_to_string(scenario).with_context(|| format!("cannot read {name}"))?;
+    // The template's own seed, with its defaults: the first seed of every cell.
+    let base = sim::scenario::Template::parse(&text, &name)?.instantiate(&plan.overrides)?;
+    plan.seeds = (0..seeds).map(|i| base.seed.wrapping_add(i)).collect();
+    let options = run::RunOptions {
+        sim: sim_options(None, duration)?,
+        detector: detector_config(config)?,
+        scoring: Default::default(),
+    };
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let cells =
+        plan.ego_speeds_kmh.len() * plan.target_speeds_kmh.len() * plan.scan_rates_hz.len().max(1);
+    let bar = progress_bar(cells as u64);
+    if let Ok(style) = ProgressStyle::with_template(
+        "{spinner} sweep [{bar:40}] {pos}/{len} cells, {elapsed} elapsed, ETA {eta}",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .context("cannot start the worker threads")?;
+    let result = pool.install(|| {
+        urbanscan::sweep::sweep(&text, &name, &plan, &options, out, &|done, _| {
+            bar.set_position(done)
+        })
+    })?;
+    bar.finish_and_clear();
+    let written = pool.install(|| urbanscan::sweep::write_outputs(out, &result, &plan))?;
+    for line in urbanscan::sweep::limits(&result.rows, &plan) {
+        println!("{line}");
+    }
+    println!(
+        "{} cells ({} from the cache) in {:.1} s -> {}",
+        result.rows.len(),
+        result.cached,
+        result.wall_s,
+        written
+            .iter()
+            .filter_map(|p| p.file_name())
+            .map(|n| n.to_string_lossy().into_owned())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    Ok(())
 }
 
 fn parse_blocks(text: &str) -> Result<(usize, usize), String> {

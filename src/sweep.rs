@@ -1,0 +1,863 @@
+//! `urbanscan sweep`: how fast may the ego and the targets move before detection breaks?
+//!
+//! A sweep runs one scenario template over a grid of ego speeds × target speeds (× scan
+//! rates), every cell over the same seeds, through the whole loop (simulate, detect,
+//! score). The swept values reach the scenario through its parameters (`$ego.speed`,
+//! `$target.speed` in m/s, `$sensor.scan_rate` in Hz; the command line takes km/h), so a
+//! template must use every parameter that is swept.
+//!
+//! Cells run in parallel (rayon), each cell's seeds in order inside it, and every cell is
+//! independent and deterministic: the rows are the same whatever the thread count. A
+//! finished cell is cached in `DIR/cache/` under a hash of everything that determines it
+//! (the template's text, the parameter values, seeds, duration, sensor timing, detector
+//! configuration, program version), so an interrupted sweep resumes where it stopped.
+//! Timings go to `timing.json` only: `results.csv` and `results.json` compare byte for
+//! byte between runs.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use sim::SimOptions;
+use sim::scenario::Template;
+
+use crate::eval::merge_outcomes;
+use crate::report::{Report, SchemeReport};
+use crate::run::{self, NoObserver, RunOptions};
+
+/// The parameter an ego speed reaches the template through, m/s.
+pub const EGO_SPEED: &str = "ego.speed";
+/// The parameter a target speed reaches the template through, m/s.
+pub const TARGET_SPEED: &str = "target.speed";
+/// The parameter a scan rate reaches the template through, Hz.
+pub const SCAN_RATE: &str = "sensor.scan_rate";
+
+/// Why a sweep could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// The template does not fit the sweep.
+    #[error("{0}")]
+    Template(String),
+    /// The scenario of a cell is invalid.
+    #[error("cell ego {ego} km/h, target {target} km/h{rate}: {source}")]
+    Cell {
+        /// Ego speed, km/h.
+        ego: f64,
+        /// Target speed, km/h.
+        target: f64,
+        /// The scan rate, for the message.
+        rate: String,
+        /// The cause.
+        source: Box<sim::scenario::ScenarioError>,
+    },
+    /// A run failed.
+    #[error(transparent)]
+    Run(#[from] run::RunError),
+    /// Reading or writing the cache or the outputs failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+}
+
+/// What to sweep.
+#[derive(Clone, Debug)]
+pub struct SweepPlan {
+    /// Ego speeds, km/h.
+    pub ego_speeds_kmh: Vec<f64>,
+    /// Target speeds, km/h.
+    pub target_speeds_kmh: Vec<f64>,
+    /// Scan rates, Hz (empty: the template's own).
+    pub scan_rates_hz: Vec<f64>,
+    /// Seeds of every cell.
+    pub seeds: Vec<u64>,
+    /// Other parameters set in every cell (`--set`).
+    pub overrides: BTreeMap<String, f64>,
+    /// Cast every beam of a scan at its first beam's time (an idealised scanner).
+    pub simultaneous_beams: bool,
+    /// A cell breaks down when its probabilistic TPR is below this.
+    pub tpr_bound: f64,
+    /// ... or its 95th-percentile registration error above this, metres.
+    pub registration_bound_m: f64,
+}
+
+/// The rates of one scheme in one cell (`None`: undefined, such as a TPR without moving
+/// objects).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SchemeFigures {
+    /// True positive rate.
+    pub tpr: Option<f64>,
+    /// False positive rate.
+    pub fpr: Option<f64>,
+    /// Area under the ROC curve.
+    pub auc: Option<f64>,
+}
+
+impl SchemeFigures {
+    fn of(report: &SchemeReport) -> SchemeFigures {
+        SchemeFigures {
+            tpr: report.rates.tpr,
+            fpr: report.rates.fpr,
+            auc: report.auc,
+        }
+    }
+}
+
+/// One cell of the grid, over all its seeds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepRow {
+    /// Ego speed, km/h.
+    pub ego_speed_kmh: f64,
+    /// Target speed, km/h.
+    pub target_speed_kmh: f64,
+    /// Scan rate, Hz.
+    pub scan_rate_hz: f64,
+    /// Frames over all seeds.
+    pub frames: u64,
+    /// Ground-truth moving object-frames.
+    pub moving_objects: u64,
+    /// NIS gating.
+    pub probabilistic: SchemeFigures,
+    /// Displacement threshold.
+    pub deterministic: SchemeFigures,
+    /// Median registration error, metres.
+    pub registration_median_m: Option<f64>,
+    /// 95th-percentile registration error, metres.
+    pub registration_p95_m: Option<f64>,
+    /// Fraction of registrations whose ICP converged.
+    pub icp_convergence_rate: Option<f64>,
+    /// Median distance the sensor moves during one sweep (the motion distortion), m.
+    pub motion_distortion_m: Option<f64>,
+}
+
+impl SweepRow {
+    /// True when detection holds in this cell: TPR at or above the bound (undefined
+    /// counts as holding: there was nothing to detect) and registration within its bound.
+    pub fn holds(&self, plan: &SweepPlan) -> bool {
+        self.detection_holds(plan) && self.registration_holds(plan)
+    }
+
+    /// TPR at or above the bound, or undefined.
+    pub fn detection_holds(&self, plan: &SweepPlan) -> bool {
+        self.probabilistic.tpr.is_none_or(|t| t >= plan.tpr_bound)
+    }
+
+    /// Registration error p95 within its bound, or undefined.
+    pub fn registration_holds(&self, plan: &SweepPlan) -> bool {
+        self.registration_p95_m
+            .is_none_or(|e| e <= plan.registration_bound_m)
+    }
+}
+
+/// A sweep's results and timing.
+#[derive(Clone, Debug)]
+pub struct SweepResult {
+    /// One row per cell: scan rates, then ego speeds, then target speeds, ascending as given.
+    pub rows: Vec<SweepRow>,
+    /// Cells taken from the cache.
+    pub cached: usize,
+    /// Wall time of every cell that ran, seconds (0 for cached ones), in row order.
+    pub cell_wall_s: Vec<f64>,
+    /// Wall time of the sweep, seconds.
+    pub wall_s: f64,
+}
+
+/// Parses `start:stop:step` (stop included, within rounding) or a comma list.
+pub fn parse_values(text: &str, what: &str) -> Result<Vec<f64>, String> {
+    let number = |s: &str| -> Result<f64, String> {
+        let v: f64 = s
+            .trim()
+            .parse()
+            .map_err(|_| format!("{what}: `{}` is not a number (in {text:?})", s.trim()))?;
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(format!("{what}: {v} must be finite and >= 0"))
+        }
+    };
+    let values = if text.contains(':') {
+        let parts: Vec<&str> = text.split(':').collect();
+        let [start, stop, step] = parts.as_slice() else {
+            return Err(format!(
+                "{what}: expected start:stop:step (such as 0:100:10), got {text:?}"
+            ));
+        };
+        let (start, stop, step) = (number(start)?, number(stop)?, number(step)?);
+        if step <= 0.0 {
+            return Err(format!("{what}: the step must be positive, got {step}"));
+        }
+        if stop < start {
+            return Err(format!("{what}: stop {stop} is below start {start}"));
+        }
+        let count = ((stop - start) / step + 1e-9).floor() as usize + 1;
+        if count > 10_000 {
+            return Err(format!("{what}: {count} values is too many"));
+        }
+        (0..count).map(|i| start + i as f64 * step).collect()
+    } else {
+        text.split(',').map(number).collect::<Result<Vec<_>, _>>()?
+    };
+    if values.is_empty() {
+        return Err(format!("{what}: no value in {text:?}"));
+    }
+    Ok(values)
+}
+
+/// The grid's cells in row order: (scan rate or none, ego km/h, target km/h).
+fn cells(plan: &SweepPlan) -> Vec<(Option<f64>, f64, f64)> {
+    let rates: Vec<Option<f64>> = if plan.scan_rates_hz.is_empty() {
+        vec![None]
+    } else {
+        plan.scan_rates_hz.iter().copied().map(Some).collect()
+    };
+    let mut out = Vec::new();
+    for &rate in &rates {
+        for &ego in &plan.ego_speeds_kmh {
+            for &target in &plan.target_speeds_kmh {
+                out.push((rate, ego, target));
+            }
+        }
+    }
+    out
+}
+
+/// Checks that the template uses every swept parameter.
+fn check_template(template: &Template, plan: &SweepPlan) -> Result<(), SweepError> {
+    let mut needed = vec![(EGO_SPEED, "--ego-speed"), (TARGET_SPEED, "--target-speed")];
+    if !plan.scan_rates_hz.is_empty() {
+        needed.push((SCAN_RATE, "--scan-rate"));
+    }
+    for (param, flag) in needed {
+        if !template.defaults().contains_key(param) || !template.uses(param) {
+            return Err(SweepError::Template(format!(
+                "{}: a sweep over {flag} needs the template to declare the parameter \
+                 `{param}` in `params` and use it as `${param}` (see scenarios/speed-sweep.ron)",
+                template.name()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The cache key of a cell: everything that determines its row.
+fn cell_key(
+    text: &str,
+    values: &BTreeMap<String, f64>,
+    plan: &SweepPlan,
+    options: &RunOptions,
+) -> String {
+    let mut hasher = Sha256::new();
+    hasher.update(env!("CARGO_PKG_VERSION").as_bytes());
+    hasher.update(text.as_bytes());
+    for (k, v) in values {
+        hasher.update(k.as_bytes());
+        hasher.update(v.to_bits().to_le_bytes());
+    }
+    for seed in &plan.seeds {
+        hasher.update(seed.to_le_bytes());
+    }
+    hasher.update([u8::from(plan.simultaneous_beams)]);
+    hasher.update(format!("{:?}", options.sim.duration).as_bytes());
+    hasher.update(
+        serde_json::to_string(&options.detector)
+            .unwrap_or_default()
+            .as_bytes(),
+    );
+    hasher.update(
+        serde_json::to_string(&options.scoring)
+            .unwrap_or_default()
+            .as_bytes(),
+    );
+    let digest = hasher.finalize();
+    digest.iter().fold(String::new(), |mut s, b| {
+        let _ = write!(s, "{b:02x}");
+        s
+    })
+}
+
+fn io_error(path: &Path, source: std::io::Error) -> SweepError {
+    SweepError::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+/// Runs a sweep of `template` (text and name) into `dir`'s cache; `progress(done, total)`
+/// is called as cells finish.
+pub fn sweep(
+    text: &str,
+    name: &str,
+    plan: &SweepPlan,
+    options: &RunOptions,
+    dir: &Path,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> Result<SweepResult, SweepError> {
+    let start = Instant::now();
+    let template = Template::parse(text, name).map_err(|e| SweepError::Template(e.to_string()))?;
+    check_template(&template, plan)?;
+    let cache = dir.join("cache");
+    std::fs::create_dir_all(&cache).map_err(|e| io_error(&cache, e))?;
+    let cells = cells(plan);
+    // Every cell's scenario first, so that a bad value stops the sweep before it runs.
+    let mut jobs = Vec::with_capacity(cells.len());
+    for &(rate, ego, target) in &cells {
+        let mut values = plan.overrides.clone();
+        values.insert(EGO_SPEED.to_string(), ego / 3.6);
+        values.insert(TARGET_SPEED.to_string(), target / 3.6);
+        if let Some(rate) = rate {
+            values.insert(SCAN_RATE.to_string(), rate);
+        }
+        let mut scenario = template
+            .instantiate(&values)
+            .map_err(|source| SweepError::Cell {
+                ego,
+                target,
+                rate: rate.map_or_else(String::new, |r| format!(", {r} Hz")),
+                source: Box::new(source),
+            })?;
+        scenario.sensor.simultaneous_beams |= plan.simultaneous_beams;
+        let key = cell_key(text, &values, plan, options);
+        jobs.push((rate, ego, target, scenario, key));
+    }
+    let total = jobs.len() as u64;
+    let done = AtomicU64::new(0);
+    let outcomes: Vec<Result<(SweepRow, bool, f64), SweepError>> = jobs
+        .par_iter()
+        .map(|(rate, ego, target, scenario, key)| {
+            let path = cache.join(format!("{key}.json"));
+            let cached = std::fs::read(&path)
+                .ok()
+                .and_then(|bytes| serde_json::from_slice::<SweepRow>(&bytes).ok());
+            let result = match cached {
+                Some(row) => Ok((row, true, 0.0)),
+                None => {
+                    let t = Instant::now();
+                    run_cell(*rate, *ego, *target, scenario, plan, options).and_then(|row| {
+                        let json = serde_json::to_vec_pretty(&row).unwrap_or_default();
+                        let partial = path.with_extension("json.partial");
+                        std::fs::write(&partial, json)
+                            .and_then(|()| std::fs::rename(&partial, &path))
+                            .map_err(|e| io_error(&path, e))?;
+                        Ok((row, false, t.elapsed().as_secs_f64()))
+                    })
+                }
+            };
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+            result
+        })
+        .collect();
+    let mut rows = Vec::with_capacity(outcomes.len());
+    let mut cell_wall_s = Vec::with_capacity(outcomes.len());
+    let mut cached = 0;
+    for outcome in outcomes {
+        let (row, from_cache, wall) = outcome?;
+        cached += usize::from(from_cache);
+        rows.push(row);
+        cell_wall_s.push(wall);
+    }
+    Ok(SweepResult {
+        rows,
+        cached,
+        cell_wall_s,
+        wall_s: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// Runs one cell over every seed, in order.
+fn run_cell(
+    rate: Option<f64>,
+    ego: f64,
+    target: f64,
+    scenario: &sim::Scenario,
+    plan: &SweepPlan,
+    options: &RunOptions,
+) -> Result<SweepRow, SweepError> {
+    let mut outcomes = Vec::with_capacity(plan.seeds.len());
+    for &seed in &plan.seeds {
+        let opts = RunOptions {
+            sim: SimOptions {
+                seed: Some(seed),
+                ..options.sim.clone()
+            },
+            ..options.clone()
+        };
+        outcomes.push(run::run(scenario, &opts, &mut NoObserver)?);
+    }
+    let merged = merge_outcomes(&scenario.name, &outcomes)
+        .ok_or_else(|| SweepError::Template("a sweep needs at least one seed".to_string()))?;
+    let report = Report::new(&merged, &options.detector);
+    let scan_rate_hz = match rate {
+        Some(r) => r,
+        None => sim::Simulator::new(scenario, &options.sim)
+            .map(|s| s.scan_rate_hz())
+            .unwrap_or(0.0),
+    };
+    Ok(SweepRow {
+        ego_speed_kmh: ego,
+        target_speed_kmh: target,
+        scan_rate_hz,
+        frames: report.frames,
+        moving_objects: report.moving_objects,
+        probabilistic: SchemeFigures::of(&report.probabilistic),
+        deterministic: SchemeFigures::of(&report.deterministic),
+        registration_median_m: report.registration.translation_error.median,
+        registration_p95_m: report.registration.translation_error.p95,
+        icp_convergence_rate: report.registration.convergence_rate,
+        motion_distortion_m: report.registration.sweep_motion.median,
+    })
+}
+
+/// `results.csv`: one row per cell; an undefined value is an empty field.
+pub fn csv(rows: &[SweepRow]) -> String {
+    let mut out = String::from(
+        "ego_speed_kmh,target_speed_kmh,scan_rate_hz,frames,moving_objects,\
+         tpr_probabilistic,fpr_probabilistic,auc_probabilistic,\
+         tpr_deterministic,fpr_deterministic,auc_deterministic,\
+         registration_median_m,registration_p95_m,icp_convergence_rate,motion_distortion_m\n",
+    );
+    let f = |v: Option<f64>| v.map_or_else(String::new, |v| format!("{v}"));
+    for r in rows {
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            r.ego_speed_kmh,
+            r.target_speed_kmh,
+            r.scan_rate_hz,
+            r.frames,
+            r.moving_objects,
+            f(r.probabilistic.tpr),
+            f(r.probabilistic.fpr),
+            f(r.probabilistic.auc),
+            f(r.deterministic.tpr),
+            f(r.deterministic.fpr),
+            f(r.deterministic.auc),
+            f(r.registration_median_m),
+            f(r.registration_p95_m),
+            f(r.icp_convergence_rate),
+            f(r.motion_distortion_m),
+        );
+    }
+    out
+}
+
+/// The distinct scan rates of the rows, in order of appearance.
+fn rates(rows: &[SweepRow]) -> Vec<f64> {
+    let mut out: Vec<f64> = Vec::new();
+    for r in rows {
+        if !out.contains(&r.scan_rate_hz) {
+            out.push(r.scan_rate_hz);
+        }
+    }
+    out
+}
+
+/// The limits found, in words, one line per scan rate.
+pub fn limits(rows: &[SweepRow], plan: &SweepPlan) -> Vec<String> {
+    let mut lines = Vec::new();
+    for rate in rates(rows) {
+        let at: Vec<&SweepRow> = rows.iter().filter(|r| r.scan_rate_hz == rate).collect();
+        // Registration: by ego speed, the worst cell over target speeds.
+        let mut ego: Vec<f64> = at.iter().map(|r| r.ego_speed_kmh).collect();
+        ego.dedup();
+        let failing_ego = ego.iter().copied().find(|&e| {
+            at.iter()
+                .filter(|r| r.ego_speed_kmh == e)
+                .any(|r| !r.registration_holds(plan))
+        });
+        let registration = match failing_ego {
+            Some(e) => {
+                let last_good = ego
+                    .iter()
+                    .copied()
+                    .filter(|&x| x < e)
+                    .fold(None, |_, x| Some(x));
+                match last_good {
+                    Some(g) => format!(
+                        "registration (p95 error <= {} m) holds up to {g} km/h ego speed and fails from {e} km/h",
+                        plan.registration_bound_m
+                    ),
+                    None => format!(
+                        "registration (p95 error <= {} m) fails already at {e} km/h ego speed",
+                        plan.registration_bound_m
+                    ),
+                }
+            }
+            None => format!(
+                "registration (p95 error <= {} m) holds over the whole grid (up to {} km/h ego speed)",
+                plan.registration_bound_m,
+                ego.last().copied().unwrap_or(0.0)
+            ),
+        };
+        // Detection: by target speed, the worst cell over ego speeds (undefined cells hold).
+        let mut target: Vec<f64> = at.iter().map(|r| r.target_speed_kmh).collect();
+        target.sort_by(f64::total_cmp);
+        target.dedup();
+        let defined: Vec<f64> = target
+            .iter()
+            .copied()
+            .filter(|&t| {
+                at.iter()
+                    .any(|r| r.target_speed_kmh == t && r.probabilistic.tpr.is_some())
+            })
+            .collect();
+        let failing_target = defined.iter().copied().find(|&t| {
+            at.iter()
+                .filter(|r| r.target_speed_kmh == t)
+                .any(|r| !r.detection_holds(plan))
+        });
+        let detection = match (failing_target, defined.first()) {
+            (_, None) => "detection TPR is undefined everywhere (no moving target)".to_string(),
+            (None, _) => format!(
+                "detection TPR stays at or above {} over the whole grid (up to {} km/h target speed)",
+                plan.tpr_bound,
+                defined.last().copied().unwrap_or(0.0)
+            ),
+            (Some(t), Some(&first)) if t == first => format!(
+                "detection TPR is below {} already at {t} km/h target speed",
+                plan.tpr_bound
+            ),
+            (Some(t), Some(_)) => {
+                let last_good = defined
+                    .iter()
+                    .copied()
+                    .filter(|&x| x < t)
+                    .fold(None, |_, x| Some(x));
+                format!(
+                    "detection TPR stays at or above {} up to {} km/h target speed and drops below from {t} km/h",
+                    plan.tpr_bound,
+                    last_good.unwrap_or(0.0)
+                )
+            }
+        };
+        lines.push(format!("at {rate} Hz {registration}; {detection}"));
+    }
+    lines
+}
+
+/// Colour of a value in [0, 1] (dark blue to yellow, viridis-like), or grey for none.
+fn colour(value: Option<f64>) -> String {
+    let Some(v) = value else {
+        return "#d0d0d0".to_string();
+    };
+    let v = v.clamp(0.0, 1.0);
+    let stops = [
+        (0.0, (68.0, 1.0, 84.0)),
+        (0.25, (59.0, 82.0, 139.0)),
+        (0.5, (33.0, 145.0, 140.0)),
+        (0.75, (94.0, 201.0, 98.0)),
+        (1.0, (253.0, 231.0, 37.0)),
+    ];
+    let mut c = stops[4].1;
+    for pair in stops.windows(2) {
+        let (a, b) = (pair[0], pair[1]);
+        if v <= b.0 {
+            let t = (v - a.0) / (b.0 - a.0);
+            c = (
+                a.1.0 + t * (b.1.0 - a.1.0),
+                a.1.1 + t * (b.1.1 - a.1.1),
+                a.1.2 + t * (b.1.2 - a.1.2),
+            );
+            break;
+        }
+    }
+    format!(
+        "#{:02x}{:02x}{:02x}",
+        c.0.round() as u8,
+        c.1.round() as u8,
+        c.2.round() as u8
+    )
+}
+
+/// A heatmap SVG: one panel per scan rate, ego speed across, target speed up, each cell
+/// coloured by `value` (scaled by `scale` into [0, 1]) and labelled, with the boundary
+/// between cells that hold (`holds`) and cells that do not drawn in red.
+pub fn heatmap(
+    title: &str,
+    rows: &[SweepRow],
+    value: &dyn Fn(&SweepRow) -> Option<f64>,
+    scale: f64,
+    holds: &dyn Fn(&SweepRow) -> bool,
+) -> String {
+    let rates = rates(rows);
+    let mut egos: Vec<f64> = rows.iter().map(|r| r.ego_speed_kmh).collect();
+    egos.sort_by(f64::total_cmp);
+    egos.dedup();
+    let mut targets: Vec<f64> = rows.iter().map(|r| r.target_speed_kmh).collect();
+    targets.sort_by(f64::total_cmp);
+    targets.dedup();
+    let cell = 44.0;
+    let (left, top, gap) = (70.0, 60.0, 40.0);
+    let panel_w = cell * egos.len() as f64;
+    let panel_h = cell * targets.len() as f64;
+    let width = left + rates.len() as f64 * (panel_w + gap) + 20.0;
+    let height = top + panel_h + 70.0;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" viewBox="0 0 {width} {height}" font-family="sans-serif">"#
+    );
+    let _ = writeln!(
+        s,
+        r#"<rect width="{width}" height="{height}" fill="white"/>"#
+    );
+    let _ = writeln!(
+        s,
+        r#"<text x="{}" y="24" font-size="16" text-anchor="middle">{}</text>"#,
+        width / 2.0,
+        title.replace('&', "&amp;").replace('<', "&lt;")
+    );
+    for (p, &rate) in rates.iter().enumerate() {
+        let x0 = left + p as f64 * (panel_w + gap);
+        let _ = writeln!(
+            s,
+            r#"<text x="{}" y="{}" font-size="13" text-anchor="middle">{rate} Hz</text>"#,
+            x0 + panel_w / 2.0,
+            top - 10.0
+        );
+        let find = |e: f64, t: f64| {
+            rows.iter()
+                .find(|r| r.scan_rate_hz == rate && r.ego_speed_kmh == e && r.target_speed_kmh == t)
+        };
+        for (i, &e) in egos.iter().enumerate() {
+            for (j, &t) in targets.iter().enumerate() {
+                let x = x0 + i as f64 * cell;
+                let y = top + (targets.len() - 1 - j) as f64 * cell;
+                let row = find(e, t);
+                let v = row.and_then(value);
+                let _ = writeln!(
+                    s,
+                    r#"<rect x="{x}" y="{y}" width="{cell}" height="{cell}" fill="{}" stroke="white"/>"#,
+                    colour(v.map(|v| v / scale))
+                );
+                let label = v.map_or_else(|| "n/a".to_string(), |v| format!("{v:.2}"));
+                let ink = if v.is_some_and(|v| v / scale > 0.6) {
+                    "black"
+                } else {
+                    "white"
+                };
+                let _ = writeln!(
+                    s,
+                    r#"<text x="{}" y="{}" font-size="10" text-anchor="middle" fill="{ink}">{label}</text>"#,
+                    x + cell / 2.0,
+                    y + cell / 2.0 + 3.0
+                );
+                // Boundary: right and upper neighbours that differ.
+                let here = row.is_some_and(holds);
+                if let Some(&next) = egos.get(i + 1)
+                    && find(next, t).is_some_and(holds) != here
+                {
+                    let _ = writeln!(
+                        s,
+                        r##"<line x1="{0}" y1="{y}" x2="{0}" y2="{1}" stroke="#d62728" stroke-width="3"/>"##,
+                        x + cell,
+                        y + cell
+                    );
+                }
+                if let Some(&up) = targets.get(j + 1)
+                    && find(e, up).is_some_and(holds) != here
+                {
+                    let _ = writeln!(
+                        s,
+                        r##"<line x1="{x}" y1="{y}" x2="{}" y2="{y}" stroke="#d62728" stroke-width="3"/>"##,
+                        x + cell
+                    );
+                }
+            }
+        }
+        for (i, &e) in egos.iter().enumerate() {
+            let _ = writeln!(
+                s,
+                r#"<text x="{}" y="{}" font-size="10" text-anchor="middle">{e}</text>"#,
+                x0 + i as f64 * cell + cell / 2.0,
+                top + panel_h + 14.0
+            );
+        }
+        let _ = writeln!(
+            s,
+            r#"<text x="{}" y="{}" font-size="12" text-anchor="middle">ego speed (km/h)</text>"#,
+            x0 + panel_w / 2.0,
+            top + panel_h + 34.0
+        );
+        if p == 0 {
+            for (j, &t) in targets.iter().enumerate() {
+                let _ = writeln!(
+                    s,
+                    r#"<text x="{}" y="{}" font-size="10" text-anchor="end">{t}</text>"#,
+                    x0 - 6.0,
+                    top + (targets.len() - 1 - j) as f64 * cell + cell / 2.0 + 3.0
+                );
+            }
+            let _ = writeln!(
+                s,
+                r#"<text x="18" y="{0}" font-size="12" text-anchor="middle" transform="rotate(-90 18 {0})">target speed (km/h)</text>"#,
+                top + panel_h / 2.0
+            );
+        }
+    }
+    let _ = writeln!(
+        s,
+        r#"<text x="{}" y="{}" font-size="11" text-anchor="middle">red line: boundary between cells that hold and cells that break down</text>"#,
+        width / 2.0,
+        height - 10.0
+    );
+    s.push_str("</svg>\n");
+    s
+}
+
+/// Writes `results.csv`, `results.json`, `tpr.svg`, `registration.svg`, `timing.json` and
+/// `limits.txt` into `dir`, each whole or not at all.
+pub fn write_outputs(
+    dir: &Path,
+    result: &SweepResult,
+    plan: &SweepPlan,
+) -> Result<Vec<PathBuf>, SweepError> {
+    let write = |name: &str, text: &str| -> Result<PathBuf, SweepError> {
+        let path = dir.join(name);
+        crate::testing::write_atomically(&path, text).map_err(|e| io_error(&path, e))?;
+        Ok(path)
+    };
+    let json = serde_json::to_string_pretty(&result.rows).unwrap_or_default() + "\n";
+    let timing = serde_json::json!({
+        "wall_s": result.wall_s,
+        "cells": result.rows.len(),
+        "cached": result.cached,
+        "cells_per_minute": if result.wall_s > 0.0 {
+            (result.rows.len() - result.cached) as f64 * 60.0 / result.wall_s
+        } else { 0.0 },
+        "cell_wall_s": result.cell_wall_s,
+        "threads": rayon::current_num_threads(),
+    });
+    let tpr_bound = plan.tpr_bound;
+    let reg_bound = plan.registration_bound_m;
+    Ok(vec![
+        write("results.csv", &csv(&result.rows))?,
+        write("results.json", &json)?,
+        write(
+            "tpr.svg",
+            &heatmap(
+                &format!("Probabilistic TPR (breakdown: TPR < {tpr_bound})"),
+                &result.rows,
+                &|r| r.probabilistic.tpr,
+                1.0,
+                &|r| r.detection_holds(plan),
+            ),
+        )?,
+        write(
+            "registration.svg",
+            &heatmap(
+                &format!("Registration error p95, m (breakdown: > {reg_bound} m)"),
+                &result.rows,
+                &|r| r.registration_p95_m,
+                (2.0 * reg_bound).max(1e-9),
+                &|r| r.registration_holds(plan),
+            ),
+        )?,
+        write(
+            "limits.txt",
+            &(limits(&result.rows, plan).join("\n") + "\n"),
+        )?,
+        write(
+            "timing.json",
+            &(serde_json::to_string_pretty(&timing).unwrap_or_default() + "\n"),
+        )?,
+    ])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranges_include_their_stop() {
+        assert_eq!(parse_values("0:100:10", "x").unwrap().len(), 11);
+        assert_eq!(
+            parse_values("0:60:20", "x").unwrap(),
+            vec![0.0, 20.0, 40.0, 60.0]
+        );
+        assert_eq!(
+            parse_values("75,37.5,18.75", "x").unwrap(),
+            vec![75.0, 37.5, 18.75]
+        );
+        assert_eq!(parse_values("0.1:0.3:0.1", "x").unwrap().len(), 3);
+        assert!(parse_values("0:10", "x").is_err());
+        assert!(parse_values("10:0:1", "x").is_err());
+        assert!(parse_values("0:10:0", "x").is_err());
+        assert!(parse_values("a,b", "x").unwrap_err().contains("`a`"));
+    }
+
+    fn row(ego: f64, target: f64, tpr: Option<f64>, reg: Option<f64>) -> SweepRow {
+        let figures = SchemeFigures {
+            tpr,
+            fpr: Some(0.0),
+            auc: None,
+        };
+        SweepRow {
+            ego_speed_kmh: ego,
+            target_speed_kmh: target,
+            scan_rate_hz: 37.5,
+            frames: 10,
+            moving_objects: 1,
+            probabilistic: figures,
+            deterministic: figures,
+            registration_median_m: reg,
+            registration_p95_m: reg,
+            icp_convergence_rate: Some(1.0),
+            motion_distortion_m: Some(0.1),
+        }
+    }
+
+    #[test]
+    fn limits_name_the_breakdown() {
+        let plan = SweepPlan {
+            ego_speeds_kmh: vec![],
+            target_speeds_kmh: vec![],
+            scan_rates_hz: vec![],
+            seeds: vec![1],
+            overrides: BTreeMap::new(),
+            simultaneous_beams: false,
+            tpr_bound: 0.8,
+            registration_bound_m: 0.3,
+        };
+        let rows = vec![
+            row(0.0, 0.0, None, Some(0.01)),
+            row(0.0, 20.0, Some(0.9), Some(0.01)),
+            row(0.0, 40.0, Some(0.5), Some(0.01)),
+            row(50.0, 0.0, None, Some(0.2)),
+            row(50.0, 20.0, Some(0.85), Some(0.2)),
+            row(50.0, 40.0, Some(0.85), Some(0.2)),
+            row(100.0, 0.0, None, Some(0.9)),
+            row(100.0, 20.0, Some(0.81), Some(0.4)),
+            row(100.0, 40.0, Some(0.82), Some(0.4)),
+        ];
+        let lines = limits(&rows, &plan);
+        assert_eq!(lines.len(), 1);
+        assert!(
+            lines[0].contains("holds up to 50 km/h ego speed and fails from 100 km/h"),
+            "{}",
+            lines[0]
+        );
+        assert!(
+            lines[0].contains(
+                "stays at or above 0.8 up to 20 km/h target speed and drops below from 40 km/h"
+            ),
+            "{}",
+            lines[0]
+        );
+        // An undefined TPR is an empty CSV field, not 0 or 1.
+        let text = csv(&rows[..1]);
+        let fields: Vec<&str> = text.lines().nth(1).unwrap().split(',').collect();
+        assert_eq!(fields[5], "");
+        let svg = heatmap("t", &rows, &|r| r.probabilistic.tpr, 1.0, &|r| {
+            r.detection_holds(&plan)
+        });
+        assert!(svg.contains("n/a") && svg.contains("#d62728"));
+    }
+}
