@@ -9,6 +9,7 @@
 
 pub mod agents;
 pub mod geometry;
+pub mod osm;
 pub mod polygon;
 pub mod reference;
 pub mod scenario;
