@@ -14,6 +14,7 @@ pub mod agents;
 mod city;
 pub mod generate;
 pub mod geometry;
+pub mod osm;
 pub mod polygon;
 pub mod reference;
 pub mod scenario;
