@@ -195,6 +195,34 @@ enum Command {
         /// Output file (standard output when omitted).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Use this OpenStreetMap extract (.osm.pbf) as the base map instead of a street
+        /// grid (as `import-osm` with the seed and traffic level; `--blocks` is ignored).
+        #[arg(long)]
+        osm: Option<PathBuf>,
+    },
+    /// Turn an OpenStreetMap extract (.osm.pbf) into a scenario: building footprints,
+    /// street furniture, lanes and paths with seeded traffic, an ego route.
+    ImportOsm {
+        /// The extract.
+        file: PathBuf,
+        /// Only this box: MINLON,MINLAT,MAXLON,MAXLAT (degrees).
+        #[arg(long)]
+        bbox: Option<String>,
+        /// Origin of the local metric frame: LAT,LON (degrees; default the box's centre).
+        #[arg(long)]
+        origin: Option<String>,
+        /// Traffic level: none, light, medium or heavy.
+        #[arg(long, default_value = "medium")]
+        traffic: sim::osm::TrafficLevel,
+        /// Seed of the traffic and parking draws (and the scenario's seed).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Do not park cars along residential streets.
+        #[arg(long)]
+        no_parked_cars: bool,
+        /// Output scenario file.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Measure throughput on this machine (reference city, one thread each).
     Bench {
@@ -368,7 +396,44 @@ fn dispatch(command: Command) -> Result<(), Failure> {
             blocks,
             traffic,
             out,
-        } => Ok(generate_cmd(seed, blocks, traffic, out.as_deref())?),
+            osm,
+        } => match osm {
+            None => Ok(generate_cmd(seed, blocks, traffic, out.as_deref())?),
+            Some(file) => {
+                let options = sim::osm::ImportOptions {
+                    traffic: traffic.to_string().parse()?,
+                    seed,
+                    ..Default::default()
+                };
+                Ok(import_osm_cmd(&file, &options, out.as_deref())?)
+            }
+        },
+        Command::ImportOsm {
+            file,
+            bbox,
+            origin,
+            traffic,
+            seed,
+            no_parked_cars,
+            out,
+        } => {
+            let bbox = bbox
+                .as_deref()
+                .map(|b| numbers::<4>(b, "--bbox", "MINLON,MINLAT,MAXLON,MAXLAT"))
+                .transpose()?;
+            let origin = origin
+                .as_deref()
+                .map(|o| numbers::<2>(o, "--origin", "LAT,LON").map(|[lat, lon]| (lat, lon)))
+                .transpose()?;
+            let options = sim::osm::ImportOptions {
+                bbox,
+                origin,
+                traffic,
+                seed,
+                parked_cars: !no_parked_cars,
+            };
+            Ok(import_osm_cmd(&file, &options, Some(&out))?)
+        }
     }
 }
 
@@ -439,6 +504,53 @@ fn sweep_cmd(
             .collect::<Vec<_>>()
             .join(", ")
     );
+    Ok(())
+}
+
+/// `N` comma-separated finite numbers.
+fn numbers<const N: usize>(text: &str, flag: &str, form: &str) -> Result<[f64; N]> {
+    let values: Vec<f64> = text
+        .split(',')
+        .map(|v| v.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| anyhow::anyhow!("{flag}: expected {form}, got {text:?}"))?;
+    let array: [f64; N] = values
+        .try_into()
+        .map_err(|_| anyhow::anyhow!("{flag}: expected {N} numbers ({form}), got {text:?}"))?;
+    if array.iter().any(|v| !v.is_finite()) {
+        bail!("{flag}: every number must be finite, got {text:?}");
+    }
+    Ok(array)
+}
+
+fn import_osm_cmd(
+    file: &Path,
+    options: &sim::osm::ImportOptions,
+    out: Option<&Path>,
+) -> Result<()> {
+    let import = sim::osm::import(file, options)?;
+    for warning in &import.warnings {
+        eprintln!("warning: {warning}");
+    }
+    let text = sim::osm::to_ron(&import);
+    let scenario = &import.scenario;
+    match out {
+        Some(path) => {
+            urbanscan::testing::write_atomically(path, &text)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            eprintln!(
+                "{}: {} buildings, {} furniture, {} parked cars, {} agents, ego route {:.0} s -> {}",
+                scenario.name,
+                scenario.world.buildings.len(),
+                scenario.world.furniture.len(),
+                scenario.world.parked.len(),
+                scenario.agents.len(),
+                scenario.duration,
+                path.display()
+            );
+        }
+        None => print!("{text}"),
+    }
     Ok(())
 }
 

@@ -195,7 +195,13 @@ fn every_shipped_scenario_is_valid_and_meets_its_expectations() {
         })
         .count();
     assert!(files >= 10, "{files} scenarios");
-    // Every one states expectations: none skipped.
-    assert!(!stdout.contains("(no expectations)"), "{stdout}");
+    // Every one states expectations but the imported Helsinki (its file is exactly the
+    // importer's output, checked by the sim crate's tests): skipped, never run.
+    let skipped: Vec<&str> = stdout
+        .lines()
+        .filter(|l| l.contains("(no expectations)"))
+        .filter_map(|l| l.split_whitespace().next())
+        .collect();
+    assert_eq!(skipped, ["helsinki"], "{stdout}");
     assert!(stdout.contains(&format!("{files} scenario(s)")), "{stdout}");
 }
