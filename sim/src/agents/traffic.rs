@@ -45,6 +45,14 @@ const LINE_TOLERANCE: f64 = 1.0;
 /// Lateral margin added to a driver's half width when looking for bodies on its path, m.
 const LATERAL_MARGIN: f64 = 0.05;
 
+/// What `plan` returns for an index that names no driver (never for the engine's own
+/// indices): standing at the start of a path.
+const NO_DRIVER: Sample = Sample::Path {
+    s: 0.0,
+    v: 0.0,
+    a: 0.0,
+};
+
 /// One step of a driven body: its state at the step's start and the constant
 /// acceleration over the step.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -465,11 +473,7 @@ impl Traffic {
         let ego = bodies.last().map(|b| b.state.pose.translation());
         let step = self.step;
         let Some(driver) = self.drivers.get_mut(index) else {
-            return Sample::Path {
-                s: 0.0,
-                v: 0.0,
-                a: 0.0,
-            };
+            return NO_DRIVER;
         };
         if let (Some(distance), Some(ego)) = (driver.trigger_within, ego)
             && (ego[0] - driver.start_point[0]).hypot(ego[1] - driver.start_point[1]) <= distance
@@ -497,7 +501,7 @@ impl Traffic {
         if idm {
             self.plan_idm(index, time, bodies, step)
         } else {
-            self.plan_social(index, time, bodies, step)
+            self.plan_social(index, time, bodies)
         }
     }
 
@@ -505,11 +509,7 @@ impl Traffic {
         let config = self.idm.clone();
         let lights = &self.lights;
         let Some(driver) = self.drivers.get_mut(index) else {
-            return Sample::Path {
-                s: 0.0,
-                v: 0.0,
-                a: 0.0,
-            };
+            return NO_DRIVER;
         };
         let (half_length, half_width) = (driver.half_length, driver.half_width);
         let object = driver.object;
@@ -529,11 +529,7 @@ impl Traffic {
             lights: crossings,
         } = &mut driver.mode
         else {
-            return Sample::Path {
-                s: 0.0,
-                v: 0.0,
-                a: 0.0,
-            };
+            return NO_DRIVER;
         };
         // Standing at a stop.
         if let Some(until) = *wait_until {
@@ -667,14 +663,10 @@ impl Traffic {
         Sample::Path { s: *s, v: *v, a }
     }
 
-    fn plan_social(&mut self, index: usize, time: f64, bodies: &[Body], _step: f64) -> Sample {
+    fn plan_social(&mut self, index: usize, time: f64, bodies: &[Body]) -> Sample {
         let config = self.social.clone();
         let Some(driver) = self.drivers.get_mut(index) else {
-            return Sample::Path {
-                s: 0.0,
-                v: 0.0,
-                a: 0.0,
-            };
+            return NO_DRIVER;
         };
         let object = driver.object;
         let radius = driver.radius;
@@ -691,11 +683,7 @@ impl Traffic {
             done,
         } = &mut driver.mode
         else {
-            return Sample::Path {
-                s: 0.0,
-                v: 0.0,
-                a: 0.0,
-            };
+            return NO_DRIVER;
         };
         let hold = |p: Vec2, heading: f64| Sample::Free {
             p,
