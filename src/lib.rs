@@ -6,6 +6,7 @@
 
 pub mod bench;
 pub mod convert;
+pub mod dataset;
 pub mod defaults;
 pub mod eval;
 pub mod expect;

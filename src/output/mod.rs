@@ -2,7 +2,9 @@
 //! `urbanscan simulate`, manifests and checksums. Schemas are documented in `docs/outputs.md`.
 
 pub mod manifest;
+pub mod mcap;
 pub mod parquet;
+pub mod ros2;
 pub mod staging;
 
 pub use staging::StagingDir;
@@ -21,6 +23,14 @@ pub enum OutputError {
     /// Parquet or Arrow refused the data.
     #[error("{path}: {message}")]
     Parquet {
+        /// The file being written.
+        path: String,
+        /// The cause.
+        message: String,
+    },
+    /// The MCAP writer refused the data.
+    #[error("{path}: {message}")]
+    Mcap {
         /// The file being written.
         path: String,
         /// The cause.

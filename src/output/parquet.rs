@@ -160,8 +160,17 @@ fn writer(path: &Path, schema: SchemaRef) -> Result<ArrowWriter<File>, OutputErr
 impl DatasetWriter {
     /// Creates both files in `dir`.
     pub fn create(dir: &Path) -> Result<DatasetWriter, OutputError> {
-        let scans_path = dir.join("scans.parquet");
-        let objects_path = dir.join("objects.parquet");
+        DatasetWriter::create_files(&dir.join("scans.parquet"), &dir.join("objects.parquet"))
+    }
+
+    /// Creates the two files under any names (same schemas: `scans_path` one row per scan,
+    /// `objects_path` one row per object per scan).
+    pub fn create_files(
+        scans_path: &Path,
+        objects_path: &Path,
+    ) -> Result<DatasetWriter, OutputError> {
+        let scans_path = scans_path.to_path_buf();
+        let objects_path = objects_path.to_path_buf();
         Ok(DatasetWriter {
             scans: writer(&scans_path, scans_schema())?,
             objects: writer(&objects_path, objects_schema())?,
@@ -332,6 +341,32 @@ impl DatasetWriter {
         self.objects
             .close()
             .map_err(|e| parquet_err(&self.objects_path, e))?;
+        Ok((self.frames, self.object_rows))
+    }
+
+    /// Scans written so far.
+    pub fn frames(&self) -> u64 {
+        self.frames
+    }
+
+    /// Like [`DatasetWriter::finish`], and flushes both files to the disk (`fsync`) before
+    /// returning, so that they can be renamed into place crash-safely. Same bytes.
+    pub fn finish_synced(mut self) -> Result<(u64, u64), OutputError> {
+        self.flush()?;
+        let scans = self
+            .scans
+            .into_inner()
+            .map_err(|e| parquet_err(&self.scans_path, e))?;
+        scans
+            .sync_all()
+            .map_err(|e| OutputError::io(&self.scans_path, e))?;
+        let objects = self
+            .objects
+            .into_inner()
+            .map_err(|e| parquet_err(&self.objects_path, e))?;
+        objects
+            .sync_all()
+            .map_err(|e| OutputError::io(&self.objects_path, e))?;
         Ok((self.frames, self.object_rows))
     }
 }

@@ -4,15 +4,23 @@
 //! * [`jsonl`]: one scan per JSON line (`stamp`, `angle_min`, `angle_increment`,
 //!   `time_increment`, `range_min`, `range_max`, `ranges` with `null` for no return,
 //!   optional `odom` and `reference_pose` as `[x, y, theta]`).
+//! * [`mcap`](mod@mcap): MCAP files (ROS 2 bags): `sensor_msgs/msg/LaserScan` messages of one
+//!   topic, in CDR ([`cdr`], [`ros2`]).
 //! * [`detections`]: writes `detections.jsonl`, one line per processed scan.
 //!
-//! [`open`] picks the reader from the file name (`.jsonl`/`.json` or `.log`/`.clf`/
+//! [`open`] picks the text reader from the file name (`.jsonl`/`.json` or `.log`/`.clf`/
 //! `.carmen`, each optionally `.gz`) or, failing that, from the first line; gzip is
 //! recognised by its magic bytes. Every error names the file and the line.
+//! [`open_recording`] also reads MCAP files (by their magic bytes), with a topic.
 
 pub mod carmen;
+pub mod cdr;
 pub mod detections;
 pub mod jsonl;
+pub mod mcap;
+pub mod ros2;
+
+pub use self::mcap::{DEFAULT_TOPIC, McapScanReader, open_mcap};
 
 use std::fs::File;
 use std::io::{BufRead, BufReader};
@@ -51,6 +59,42 @@ pub enum ReadError {
         /// What is wrong (field and value).
         message: String,
     },
+    /// An MCAP file is malformed, or a message on the topic cannot be decoded.
+    #[error("{path}: {message}")]
+    Mcap {
+        /// File name.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The MCAP file has no channel on the requested topic.
+    #[error("{path}: no topic {topic:?} in this recording (topics present: {})", topic_list(.present))]
+    MissingTopic {
+        /// File name.
+        path: String,
+        /// The topic asked for.
+        topic: String,
+        /// The topics the file has.
+        present: Vec<String>,
+    },
+    /// A topic was given for a recording that is not an MCAP file.
+    #[error(
+        "{path}: a topic ({topic:?}) applies to MCAP recordings only, and this file is not one"
+    )]
+    NotMcap {
+        /// File name.
+        path: String,
+        /// The topic given.
+        topic: String,
+    },
+}
+
+fn topic_list(topics: &[String]) -> String {
+    if topics.is_empty() {
+        "none".to_owned()
+    } else {
+        topics.join(", ")
+    }
 }
 
 /// A recording format.
@@ -165,6 +209,52 @@ pub fn open(path: impl AsRef<Path>) -> Result<ScanReader, ReadError> {
         Box::new(buffered)
     };
     Ok(ScanReader::new(reader, &name, None))
+}
+
+/// A recording of any supported format: text logs ([`ScanReader`]) or MCAP
+/// ([`McapScanReader`]).
+pub enum Recording {
+    /// CARMEN or JSON lines.
+    Text(ScanReader),
+    /// MCAP (ROS 2 LaserScan messages of one topic).
+    Mcap(Box<McapScanReader>),
+}
+
+impl Iterator for Recording {
+    type Item = Result<RecordedScan, ReadError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        match self {
+            Recording::Text(reader) => reader.next(),
+            Recording::Mcap(reader) => reader.next(),
+        }
+    }
+}
+
+/// Opens a recording of any format: an MCAP file (recognised by its magic bytes) is read
+/// on `topic` ([`DEFAULT_TOPIC`] when `None`); anything else as [`open`] does, and then a
+/// topic is an error ([`ReadError::NotMcap`]).
+pub fn open_recording(path: impl AsRef<Path>, topic: Option<&str>) -> Result<Recording, ReadError> {
+    let path = path.as_ref();
+    let mut magic = [0u8; 8];
+    let is_mcap = {
+        let mut file = File::open(path).map_err(|source| ReadError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        std::io::Read::read_exact(&mut file, &mut magic).is_ok() && &magic == mcap::MAGIC
+    };
+    match (is_mcap, topic) {
+        (true, topic) => Ok(Recording::Mcap(Box::new(open_mcap(
+            path,
+            topic.unwrap_or(DEFAULT_TOPIC),
+        )?))),
+        (false, Some(topic)) => Err(ReadError::NotMcap {
+            path: path.display().to_string(),
+            topic: topic.to_owned(),
+        }),
+        (false, None) => Ok(Recording::Text(open(path)?)),
+    }
 }
 
 /// Reads a whole recording; stops at the first malformed line.

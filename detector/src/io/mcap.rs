@@ -1,0 +1,422 @@
+//! MCAP recordings (ROS 2 bags, `ros2 bag record -s mcap`): the `sensor_msgs/msg/LaserScan`
+//! messages of one topic (default [`DEFAULT_TOPIC`]), decoded from CDR, as [`RecordedScan`]s.
+//!
+//! The file is read as a stream (chunks are decompressed one at a time; zstd or none),
+//! so a recording of any length takes little memory. Other topics are skipped. Opening
+//! fails when the file's summary lists no channel on the topic, naming the topics it has;
+//! a file without a summary (a recording cut short) is read anyway and the same error
+//! comes at its end when no message was on the topic. Scans carry no odometry or
+//! reference pose.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::fs::File;
+use std::io::{Read, Seek, SeekFrom};
+use std::path::Path;
+
+use mcap::records::Record;
+use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader};
+use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader};
+
+use super::ros2::{LASER_SCAN_TYPE, LaserScanMsg};
+use super::{ReadError, RecordedScan};
+use crate::scan::Scan;
+
+/// The topic read when none is given.
+pub const DEFAULT_TOPIC: &str = "/scan";
+
+/// The magic bytes that open every MCAP file.
+pub const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
+
+/// An iterator over the laser scans of one topic of an MCAP file.
+pub struct McapScanReader {
+    file: File,
+    reader: LinearReader,
+    name: String,
+    topic: String,
+    /// Schema id → schema name.
+    schemas: BTreeMap<u16, String>,
+    /// Every topic seen so far (for the missing-topic error).
+    topics: BTreeSet<String>,
+    /// Channels on the topic.
+    wanted: BTreeSet<u16>,
+    /// Messages on the topic read so far.
+    messages: u64,
+    done: bool,
+}
+
+/// What one record of the stream means to the reader (owned, so that the reader's
+/// buffer is free again).
+enum Step {
+    Read(usize),
+    Schema(u16, String),
+    Channel(mcap::records::Channel),
+    Message(Vec<u8>),
+    Other,
+}
+
+/// Opens the scans of `topic` in an MCAP file.
+pub fn open_mcap(path: impl AsRef<Path>, topic: &str) -> Result<McapScanReader, ReadError> {
+    let path = path.as_ref();
+    let name = path.display().to_string();
+    let io_error = |source| ReadError::Io {
+        path: name.clone(),
+        source,
+    };
+    let mut file = File::open(path).map_err(io_error)?;
+    let mut magic = [0u8; 8];
+    let is_mcap = file.read_exact(&mut magic).is_ok() && &magic == MAGIC;
+    if !is_mcap {
+        return Err(ReadError::Mcap {
+            path: name,
+            message: "not an MCAP file (it does not start with the MCAP magic bytes)".into(),
+        });
+    }
+    file.seek(SeekFrom::Start(0)).map_err(io_error)?;
+    // A file whose summary cannot be read (a recording cut short) is streamed anyway.
+    if let Ok(Some(present)) = summary_topics(&mut file, &name)
+        && !present.contains_key(topic)
+    {
+        return Err(ReadError::MissingTopic {
+            path: name,
+            topic: topic.to_owned(),
+            present: present.into_keys().collect(),
+        });
+    }
+    file.seek(SeekFrom::Start(0)).map_err(io_error)?;
+    Ok(McapScanReader {
+        file,
+        reader: LinearReader::new(),
+        name,
+        topic: topic.to_owned(),
+        schemas: BTreeMap::new(),
+        topics: BTreeSet::new(),
+        wanted: BTreeSet::new(),
+        messages: 0,
+        done: false,
+    })
+}
+
+/// Topic → schema name of every channel in the file's summary; `None` when the file has no
+/// summary section.
+fn summary_topics(
+    file: &mut File,
+    name: &str,
+) -> Result<Option<BTreeMap<String, String>>, ReadError> {
+    let mcap_error = |e: mcap::McapError| ReadError::Mcap {
+        path: name.to_owned(),
+        message: format!("summary: {e}"),
+    };
+    let io_error = |source| ReadError::Io {
+        path: name.to_owned(),
+        source,
+    };
+    let mut reader = SummaryReader::new();
+    while let Some(event) = reader.next_event() {
+        match event.map_err(mcap_error)? {
+            SummaryReadEvent::ReadRequest(need) => {
+                let n = file.read(reader.insert(need)).map_err(io_error)?;
+                reader.notify_read(n);
+            }
+            SummaryReadEvent::SeekRequest(to) => {
+                let pos = file.seek(to).map_err(io_error)?;
+                reader.notify_seeked(pos);
+            }
+        }
+    }
+    Ok(reader.finish().map(|summary| {
+        summary
+            .channels
+            .values()
+            .map(|c| {
+                let schema = c
+                    .schema
+                    .as_ref()
+                    .map(|s| s.name.clone())
+                    .unwrap_or_default();
+                (c.topic.clone(), schema)
+            })
+            .collect()
+    }))
+}
+
+impl McapScanReader {
+    /// The topic being read.
+    pub fn topic(&self) -> &str {
+        &self.topic
+    }
+
+    fn error(&self, message: String) -> ReadError {
+        ReadError::Mcap {
+            path: self.name.clone(),
+            message,
+        }
+    }
+
+    fn step(&mut self) -> Option<Result<Step, ReadError>> {
+        let event = match self.reader.next_event()? {
+            Ok(event) => event,
+            Err(e) => {
+                return Some(Err(ReadError::Mcap {
+                    path: self.name.clone(),
+                    message: e.to_string(),
+                }));
+            }
+        };
+        let step = match event {
+            LinearReadEvent::ReadRequest(need) => Step::Read(need),
+            LinearReadEvent::Record { opcode, data } => match mcap::parse_record(opcode, data) {
+                Ok(Record::Schema { header, .. }) => Step::Schema(header.id, header.name),
+                Ok(Record::Channel(channel)) => Step::Channel(channel),
+                Ok(Record::Message { header, data })
+                    if self.wanted.contains(&header.channel_id) =>
+                {
+                    Step::Message(data.into_owned())
+                }
+                Ok(_) => Step::Other,
+                Err(e) => {
+                    return Some(Err(ReadError::Mcap {
+                        path: self.name.clone(),
+                        message: format!("malformed record (opcode {opcode:#04x}): {e}"),
+                    }));
+                }
+            },
+        };
+        Some(Ok(step))
+    }
+
+    fn message(&mut self, data: &[u8]) -> Result<RecordedScan, ReadError> {
+        let index = self.messages;
+        self.messages += 1;
+        let msg = LaserScanMsg::decode(data).map_err(|e| {
+            self.error(format!(
+                "message {index} on {}: cannot decode {LASER_SCAN_TYPE}: {e}",
+                self.topic
+            ))
+        })?;
+        Ok(RecordedScan {
+            scan: Scan {
+                stamp: msg.stamp.as_secs(),
+                angle_min: f64::from(msg.angle_min),
+                angle_increment: f64::from(msg.angle_increment),
+                time_increment: f64::from(msg.time_increment),
+                range_min: f64::from(msg.range_min),
+                range_max: f64::from(msg.range_max),
+                ranges: msg.ranges,
+                odometry: None,
+            },
+            reference_pose: None,
+        })
+    }
+}
+
+impl Iterator for McapScanReader {
+    type Item = Result<RecordedScan, ReadError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.done {
+            return None;
+        }
+        loop {
+            let step = match self.step() {
+                Some(Ok(step)) => step,
+                Some(Err(e)) => {
+                    self.done = true;
+                    return Some(Err(e));
+                }
+                None => {
+                    self.done = true;
+                    if self.messages == 0 && self.wanted.is_empty() {
+                        return Some(Err(ReadError::MissingTopic {
+                            path: self.name.clone(),
+                            topic: self.topic.clone(),
+                            present: self.topics.iter().cloned().collect(),
+                        }));
+                    }
+                    return None;
+                }
+            };
+            match step {
+                Step::Read(need) => match self.file.read(self.reader.insert(need)) {
+                    Ok(n) => self.reader.notify_read(n),
+                    Err(source) => {
+                        self.done = true;
+                        return Some(Err(ReadError::Io {
+                            path: self.name.clone(),
+                            source,
+                        }));
+                    }
+                },
+                Step::Schema(id, name) => {
+                    self.schemas.insert(id, name);
+                }
+                Step::Channel(channel) => {
+                    self.topics.insert(channel.topic.clone());
+                    if channel.topic != self.topic {
+                        continue;
+                    }
+                    let schema = self.schemas.get(&channel.schema_id).cloned();
+                    let fits = schema.as_deref() == Some(LASER_SCAN_TYPE)
+                        && channel.message_encoding == "cdr";
+                    if !fits {
+                        self.done = true;
+                        return Some(Err(self.error(format!(
+                            "topic {} carries {} in encoding {:?}; expected {LASER_SCAN_TYPE} in \"cdr\"",
+                            self.topic,
+                            schema.unwrap_or_else(|| "no schema".into()),
+                            channel.message_encoding
+                        ))));
+                    }
+                    self.wanted.insert(channel.id);
+                }
+                Step::Message(data) => {
+                    let scan = self.message(&data);
+                    if scan.is_err() {
+                        self.done = true;
+                    }
+                    return Some(scan);
+                }
+                Step::Other => {}
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::BTreeMap;
+    use std::io::Cursor;
+
+    use super::*;
+    use crate::io::ros2::{Time, laser_scan_schema};
+
+    fn scan(i: u32) -> LaserScanMsg {
+        LaserScanMsg {
+            stamp: Time {
+                sec: 10,
+                nanosec: i * 1000,
+            },
+            frame_id: "laser".into(),
+            angle_min: -1.0,
+            angle_max: 1.0,
+            angle_increment: 1.0,
+            time_increment: 1e-3,
+            scan_time: 0.1,
+            range_min: 0.1,
+            range_max: 30.0,
+            ranges: vec![1.0 + i as f32, f32::INFINITY, 2.0],
+            intensities: vec![],
+        }
+    }
+
+    /// A bag with `/scan` (LaserScan), `/chatter` (another type), optionally a summary.
+    fn bag(summary: bool) -> Vec<u8> {
+        let mut options = mcap::WriteOptions::new().profile("ros2");
+        if !summary {
+            options = options
+                .emit_summary_records(false)
+                .emit_summary_offsets(false)
+                .repeat_channels(false)
+                .repeat_schemas(false);
+        }
+        let mut w = options.create(Cursor::new(Vec::new())).unwrap();
+        let s = w
+            .add_schema(LASER_SCAN_TYPE, "ros2msg", laser_scan_schema().as_bytes())
+            .unwrap();
+        let scan_channel = w.add_channel(s, "/scan", "cdr", &BTreeMap::new()).unwrap();
+        let t = w
+            .add_schema("std_msgs/msg/String", "ros2msg", b"string data")
+            .unwrap();
+        let chatter = w
+            .add_channel(t, "/chatter", "cdr", &BTreeMap::new())
+            .unwrap();
+        for i in 0..3u32 {
+            let header = |channel_id| mcap::records::MessageHeader {
+                channel_id,
+                sequence: i,
+                log_time: u64::from(i),
+                publish_time: u64::from(i),
+            };
+            w.write_to_known_channel(&header(chatter), &[0, 1, 0, 0, 1, 0, 0, 0, 0])
+                .unwrap();
+            w.write_to_known_channel(&header(scan_channel), &scan(i).encode())
+                .unwrap();
+        }
+        w.finish().unwrap();
+        w.into_inner().into_inner()
+    }
+
+    fn file(name: &str, bytes: &[u8]) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("detector-mcap-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(name);
+        std::fs::write(&path, bytes).unwrap();
+        path
+    }
+
+    #[test]
+    fn reads_the_scans_of_the_topic_and_skips_the_others() {
+        for summary in [true, false] {
+            let path = file(&format!("bag-{summary}.mcap"), &bag(summary));
+            let scans: Vec<RecordedScan> = open_mcap(&path, DEFAULT_TOPIC)
+                .unwrap()
+                .collect::<Result<_, _>>()
+                .unwrap();
+            assert_eq!(scans.len(), 3);
+            for (i, s) in scans.iter().enumerate() {
+                assert!((s.scan.stamp - (10.0 + i as f64 * 1e-6)).abs() < 1e-12);
+                assert_eq!(s.scan.ranges, scan(i as u32).ranges);
+                assert_eq!(s.scan.time_increment, f64::from(1e-3f32));
+                assert_eq!(s.scan.angle_increment, 1.0);
+            }
+        }
+    }
+
+    #[test]
+    fn a_missing_topic_names_the_topics_present() {
+        let with = file("with-summary.mcap", &bag(true));
+        let e = open_mcap(&with, "/laser").err().unwrap().to_string();
+        assert!(
+            e.contains("\"/laser\"") && e.contains("/chatter, /scan"),
+            "{e}"
+        );
+        // Without a summary the error comes at the end of the stream.
+        let without = file("without-summary.mcap", &bag(false));
+        let mut reader = open_mcap(&without, "/laser").unwrap();
+        let e = reader.next().unwrap().unwrap_err();
+        assert!(
+            matches!(&e, ReadError::MissingTopic { present, .. } if present.len() == 2),
+            "{e}"
+        );
+        assert!(reader.next().is_none());
+        // A topic of another type.
+        let e = open_mcap(&with, "/chatter")
+            .unwrap()
+            .next()
+            .unwrap()
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("std_msgs/msg/String"), "{e}");
+    }
+
+    #[test]
+    fn damaged_files_are_errors_not_panics() {
+        let bytes = bag(true);
+        let truncated = file("truncated.mcap", &bytes[..bytes.len() * 2 / 3]);
+        // The summary is gone: the stream is read, and ends in an error.
+        let results: Vec<_> = open_mcap(&truncated, DEFAULT_TOPIC).unwrap().collect();
+        assert!(results.last().is_some_and(|r| r.is_err()), "{results:?}");
+        let not_mcap = file("not.mcap", b"{\"stamp\": 0}\n");
+        assert!(matches!(
+            open_mcap(&not_mcap, DEFAULT_TOPIC),
+            Err(ReadError::Mcap { .. })
+        ));
+        let jsonl = file("scans.jsonl", b"");
+        assert!(matches!(
+            crate::io::open_recording(&jsonl, Some("/scan")),
+            Err(ReadError::NotMcap { .. })
+        ));
+        assert!(crate::io::open_recording(&jsonl, None).is_ok());
+        let good = file("good.mcap", &bytes);
+        assert_eq!(crate::io::open_recording(&good, None).unwrap().count(), 3);
+    }
+}

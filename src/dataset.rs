@@ -1,0 +1,1845 @@
+//! `urbanscan dataset`: many scenarios (generated cities, one per seed, or scenario files)
+//! simulated in parallel into one directory of sharded Parquet files (and optionally one
+//! ROS 2 MCAP bag per scenario), with train/val/test splits, per-scenario and top-level
+//! manifests and a dataset card. Layout, schemas and guarantees: `docs/datasets.md`.
+//!
+//! The unit of work is a scenario (index `i` in the list): its frames go to
+//! `scans-<i>-<k>.parquet` and `objects-<i>-<k>.parquet` (at most
+//! [`DatasetOptions::frames_per_shard`] frames each; the schemas of `urbanscan simulate`),
+//! `scan-<i>.mcap`, and last `scenario-<i>.json`. Every file is written under a temporary
+//! name (`NAME.partial`), flushed to the disk and renamed into place, so that a killed run
+//! leaves complete files and temporaries only. A rerun keeps every scenario whose
+//! manifest is present, was made with the same options and whose files match their
+//! SHA-256, and rebuilds the others from scratch. `manifest.json` and `README.md` are
+//! derived from the per-scenario manifests present, whoever wrote them, so that
+//! `--shard I/N` jobs writing into one directory need no coordinator.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use sim::generate::{CityOptions, GenerateError, Traffic};
+use sim::scenario::ScenarioError;
+use sim::{Frame, Scenario, SimError, SimOptions, Simulator};
+
+use crate::output::OutputError;
+use crate::output::manifest::{FORMAT_VERSION, sha256_file, sha256_hex};
+use crate::output::mcap::McapWriter;
+use crate::output::parquet::DatasetWriter;
+use crate::simulate::class_map;
+
+/// Version of the dataset layout and manifests (bumped on any change).
+pub const SCHEMA_VERSION: u32 = 1;
+/// Frames per Parquet shard unless told otherwise.
+pub const DEFAULT_FRAMES_PER_SHARD: usize = 10_000;
+/// Test hook: when set to `N`, the process aborts (`std::process::abort`, as a kill
+/// would stop it) right after the `N`-th file has been renamed into place.
+pub const ABORT_AFTER_FILES_ENV: &str = "URBANSCAN_DATASET_ABORT_AFTER_FILES";
+/// The dataset card's licence line.
+pub const LICENCE: &str = "CC0-1.0 (synthetic data)";
+
+/// Where the scenarios come from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Source {
+    /// One procedurally generated city per seed (`sim::generate`); scenario `i` has seed
+    /// `seeds.start + i`.
+    Generator {
+        /// Seeds, end excluded.
+        seeds: Range<u64>,
+        /// Blocks along x and y.
+        blocks: (usize, usize),
+        /// Traffic level.
+        traffic: Traffic,
+    },
+    /// Scenario files (RON), scenario `i` being the `i`-th file, each with its own seed.
+    Scenarios(Vec<PathBuf>),
+}
+
+/// Which files each scenario gets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Formats {
+    /// `scans-*.parquet` and `objects-*.parquet`.
+    pub parquet: bool,
+    /// `scan-*.mcap` (ROS 2 bag).
+    pub mcap: bool,
+}
+
+impl Default for Formats {
+    /// Parquet only.
+    fn default() -> Self {
+        Formats {
+            parquet: true,
+            mcap: false,
+        }
+    }
+}
+
+/// Fractions of the scenarios in each split (each in [0, 1], summing to 1).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Split {
+    /// Training fraction.
+    pub train: f64,
+    /// Validation fraction.
+    pub val: f64,
+    /// Test fraction.
+    pub test: f64,
+}
+
+impl Default for Split {
+    /// 0.8 / 0.1 / 0.1.
+    fn default() -> Self {
+        Split {
+            train: 0.8,
+            val: 0.1,
+            test: 0.1,
+        }
+    }
+}
+
+/// One of the three splits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SplitName {
+    /// Training.
+    Train,
+    /// Validation.
+    Val,
+    /// Test.
+    Test,
+}
+
+impl SplitName {
+    /// Every split, in order.
+    pub const ALL: [SplitName; 3] = [SplitName::Train, SplitName::Val, SplitName::Test];
+
+    /// `train`, `val` or `test`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SplitName::Train => "train",
+            SplitName::Val => "val",
+            SplitName::Test => "test",
+        }
+    }
+}
+
+impl Split {
+    /// Checks the fractions: each finite and in [0, 1], summing to 1 (within 1e-9).
+    pub fn validate(&self) -> Result<(), DatasetError> {
+        let text = format!("train={},val={},test={}", self.train, self.val, self.test);
+        for (name, f) in [
+            ("train", self.train),
+            ("val", self.val),
+            ("test", self.test),
+        ] {
+            if !(f.is_finite() && (0.0..=1.0).contains(&f)) {
+                return Err(DatasetError::invalid(
+                    "--split",
+                    &text,
+                    format!("{name} = {f} is not a fraction between 0 and 1"),
+                ));
+            }
+        }
+        let sum = self.train + self.val + self.test;
+        if (sum - 1.0).abs() > 1e-9 {
+            return Err(DatasetError::invalid(
+                "--split",
+                &text,
+                format!("the fractions sum to {sum}, not 1"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The split of a point `u` in [0, 1): train below `train`, then val, then test
+    /// (a split with fraction 0 never gets a scenario).
+    pub fn assign(&self, u: f64) -> SplitName {
+        let mut edge = 0.0;
+        let mut last = SplitName::Train;
+        for (name, f) in [
+            (SplitName::Train, self.train),
+            (SplitName::Val, self.val),
+            (SplitName::Test, self.test),
+        ] {
+            if f > 0.0 {
+                edge += f;
+                last = name;
+                if u < edge {
+                    return name;
+                }
+            }
+        }
+        last
+    }
+}
+
+/// What to build (see the module documentation).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DatasetOptions {
+    /// The scenarios.
+    pub source: Source,
+    /// The dataset directory (created if missing; it may already hold this dataset, in
+    /// part or whole).
+    pub out: PathBuf,
+    /// Most frames per Parquet shard (at least 1; [`DEFAULT_FRAMES_PER_SHARD`]).
+    pub frames_per_shard: usize,
+    /// `Some((i, n))`: build only the scenarios whose index is `i` modulo `n`.
+    pub shard: Option<(usize, usize)>,
+    /// Which files to write.
+    pub formats: Formats,
+    /// Split fractions.
+    pub split: Split,
+    /// Simulated duration of every scenario, seconds (replaces the scenarios' own).
+    pub duration: Option<f64>,
+}
+
+impl DatasetOptions {
+    /// The defaults for a source and directory: 10,000 frames per shard, no sharding,
+    /// Parquet only, 0.8/0.1/0.1, the scenarios' own durations.
+    pub fn new(source: Source, out: impl Into<PathBuf>) -> DatasetOptions {
+        DatasetOptions {
+            source,
+            out: out.into(),
+            frames_per_shard: DEFAULT_FRAMES_PER_SHARD,
+            shard: None,
+            formats: Formats::default(),
+            split: Split::default(),
+            duration: None,
+        }
+    }
+
+    fn validate(&self) -> Result<(), DatasetError> {
+        self.split.validate()?;
+        if self.frames_per_shard == 0 {
+            return Err(DatasetError::invalid(
+                "--frames-per-shard",
+                "0",
+                "must be at least 1".into(),
+            ));
+        }
+        if let Some((i, n)) = self.shard
+            && i >= n
+        {
+            return Err(DatasetError::invalid(
+                "--shard",
+                &format!("{i}/{n}"),
+                "needs I < N".into(),
+            ));
+        }
+        if !(self.formats.parquet || self.formats.mcap) {
+            return Err(DatasetError::invalid(
+                "--format",
+                "",
+                "names no format".into(),
+            ));
+        }
+        if let Some(d) = self.duration
+            && !(d.is_finite() && d > 0.0)
+        {
+            return Err(DatasetError::invalid(
+                "--duration",
+                &d.to_string(),
+                "must be positive and finite".into(),
+            ));
+        }
+        match &self.source {
+            Source::Generator { seeds, blocks, .. } => {
+                if seeds.is_empty() {
+                    return Err(DatasetError::invalid(
+                        "--seeds",
+                        &format!("{}..{}", seeds.start, seeds.end),
+                        "is empty (the end is excluded)".into(),
+                    ));
+                }
+                sim::generate::parse_blocks(&format!("{}x{}", blocks.0, blocks.1)).map_err(
+                    |e| {
+                        DatasetError::invalid(
+                            "--blocks",
+                            &format!("{}x{}", blocks.0, blocks.1),
+                            e.to_string(),
+                        )
+                    },
+                )?;
+            }
+            Source::Scenarios(paths) => {
+                if paths.is_empty() {
+                    return Err(DatasetError::invalid(
+                        "--scenarios",
+                        "",
+                        "names no scenario file".into(),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What a run did and what the directory now holds.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DatasetSummary {
+    /// The dataset directory.
+    pub dir: PathBuf,
+    /// Scenarios in the dataset (all shards).
+    pub scenarios: usize,
+    /// Scenarios this run was responsible for (its shard).
+    pub assigned: usize,
+    /// Of those, built by this run.
+    pub built: usize,
+    /// Of those, already complete and kept.
+    pub skipped: usize,
+    /// Frames simulated by this run.
+    pub frames_built: u64,
+    /// Scenarios whose manifest is in the directory now.
+    pub present: usize,
+    /// Every scenario is present (`manifest.json` is the complete one).
+    pub complete: bool,
+    /// Frames in the scenarios present.
+    pub frames: u64,
+    /// Object rows in the scenarios present.
+    pub object_rows: u64,
+    /// Wall time of this run, seconds.
+    pub wall_s: f64,
+}
+
+/// Why a dataset could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum DatasetError {
+    /// An option has a bad value.
+    #[error("{option}: {value:?} {reason}")]
+    Invalid {
+        /// The option, as on the command line.
+        option: &'static str,
+        /// The value given.
+        value: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A scenario file does not load or is invalid.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// A city cannot be generated.
+    #[error("seed {seed}: {source}")]
+    Generate {
+        /// Its seed.
+        seed: u64,
+        /// The cause.
+        source: GenerateError,
+    },
+    /// A scenario cannot be simulated.
+    #[error("{scenario}: {source}")]
+    Sim {
+        /// The scenario's name.
+        scenario: String,
+        /// The cause.
+        source: SimError,
+    },
+    /// Writing failed.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// The directory holds something else.
+    #[error(
+        "{path} is not empty and holds no urbanscan dataset (no manifest.json, scenario-*.json or shard files); refusing to write into it"
+    )]
+    NotADataset {
+        /// The directory.
+        path: String,
+    },
+}
+
+impl DatasetError {
+    fn invalid(option: &'static str, value: &str, reason: String) -> DatasetError {
+        DatasetError::Invalid {
+            option,
+            value: value.to_owned(),
+            reason,
+        }
+    }
+}
+
+/// Reads `train=0.8,val=0.1,test=0.1` (any order; a split left out is 0), validated.
+pub fn parse_split(text: &str) -> Result<Split, DatasetError> {
+    let mut split = Split {
+        train: 0.0,
+        val: 0.0,
+        test: 0.0,
+    };
+    let mut seen = BTreeSet::new();
+    for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        let bad =
+            |reason: &str| DatasetError::invalid("--split", text, format!("{part:?}: {reason}"));
+        let (name, value) = part
+            .split_once('=')
+            .ok_or_else(|| bad("expected NAME=FRACTION"))?;
+        let value: f64 = value
+            .trim()
+            .parse()
+            .map_err(|_| bad("the fraction is not a number"))?;
+        let name = name.trim().to_ascii_lowercase();
+        let slot = match name.as_str() {
+            "train" => &mut split.train,
+            "val" | "validation" => &mut split.val,
+            "test" => &mut split.test,
+            _ => return Err(bad("the split must be train, val or test")),
+        };
+        if !seen.insert(name.clone()) {
+            return Err(bad("given twice"));
+        }
+        *slot = value;
+    }
+    if seen.is_empty() {
+        return Err(DatasetError::invalid(
+            "--split",
+            text,
+            "expected train=F,val=F,test=F".into(),
+        ));
+    }
+    split.validate().map_err(|e| match e {
+        DatasetError::Invalid { reason, .. } => DatasetError::invalid("--split", text, reason),
+        other => other,
+    })?;
+    Ok(split)
+}
+
+/// Reads `I/N` (whole numbers, `I < N`).
+pub fn parse_shard(text: &str) -> Result<(usize, usize), DatasetError> {
+    let bad = |reason: &str| DatasetError::invalid("--shard", text, reason.to_owned());
+    let (i, n) = text
+        .trim()
+        .split_once('/')
+        .ok_or_else(|| bad("expected I/N, such as 0/4"))?;
+    let i: usize = i
+        .trim()
+        .parse()
+        .map_err(|_| bad("I is not a whole number"))?;
+    let n: usize = n
+        .trim()
+        .parse()
+        .map_err(|_| bad("N is not a whole number"))?;
+    if n == 0 {
+        return Err(bad("N must be at least 1"));
+    }
+    if i >= n {
+        return Err(bad("needs I < N (shards are numbered from 0)"));
+    }
+    Ok((i, n))
+}
+
+/// Reads a comma-separated list of formats: `parquet`, `mcap` (at least one).
+pub fn parse_formats(text: &str) -> Result<Formats, DatasetError> {
+    let mut formats = Formats {
+        parquet: false,
+        mcap: false,
+    };
+    for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        match part.to_ascii_lowercase().as_str() {
+            "parquet" => formats.parquet = true,
+            "mcap" => formats.mcap = true,
+            _ => {
+                return Err(DatasetError::invalid(
+                    "--format",
+                    text,
+                    format!("{part:?} is not a format (expected parquet, mcap)"),
+                ));
+            }
+        }
+    }
+    if !(formats.parquet || formats.mcap) {
+        return Err(DatasetError::invalid(
+            "--format",
+            text,
+            "names no format (expected parquet, mcap or parquet,mcap)".into(),
+        ));
+    }
+    Ok(formats)
+}
+
+/// Reads seeds written `A..B` (B excluded, B > A).
+pub fn parse_seeds(text: &str) -> Result<Range<u64>, DatasetError> {
+    let bad = |reason: &str| DatasetError::invalid("--seeds", text, reason.to_owned());
+    let (a, b) = text
+        .trim()
+        .split_once("..")
+        .ok_or_else(|| bad("expected A..B (B excluded)"))?;
+    let a: u64 = a
+        .trim()
+        .parse()
+        .map_err(|_| bad("A is not a whole number"))?;
+    let b: u64 = b
+        .trim()
+        .parse()
+        .map_err(|_| bad("B is not a whole number"))?;
+    if b <= a {
+        return Err(bad("is empty (B is excluded, so B must be greater than A)"));
+    }
+    Ok(a..b)
+}
+
+// ---------------------------------------------------------------------------------------
+// Manifests.
+
+/// Where one scenario comes from, as recorded in its manifest.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ScenarioSource {
+    /// A generated city.
+    Generator {
+        /// Its seed.
+        seed: u64,
+        /// Blocks along x and y.
+        blocks: (usize, usize),
+        /// Traffic level name.
+        traffic: String,
+    },
+    /// A scenario file.
+    File {
+        /// The path as given.
+        path: String,
+        /// SHA-256 of its text.
+        sha256: String,
+    },
+}
+
+/// Everything that decides a scenario's files: a scenario manifest whose spec differs
+/// from the one a run expects is rebuilt.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ScenarioSpec {
+    /// The scenario's source.
+    pub source: ScenarioSource,
+    /// Duration override, seconds.
+    pub duration: Option<f64>,
+    /// Most frames per shard.
+    pub frames_per_shard: usize,
+    /// Files written.
+    pub formats: Formats,
+    /// Split fractions.
+    pub split: Split,
+    /// urbanscan version.
+    pub tool_version: String,
+    /// Version of the Parquet schemas.
+    pub format_version: u32,
+}
+
+/// One file of a scenario.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FileEntry {
+    /// File name in the dataset directory.
+    pub file: String,
+    /// Rows (Parquet) or messages (MCAP, all topics).
+    pub rows: u64,
+    /// SHA-256 of its bytes.
+    pub sha256: String,
+}
+
+/// One Parquet shard: frames `first_frame ..` of a scenario.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ShardEntry {
+    /// Shard number `k` within the scenario.
+    pub shard: usize,
+    /// First frame number in it.
+    pub first_frame: u64,
+    /// Frames in it.
+    pub frames: u64,
+    /// `scans-<i>-<k>.parquet`.
+    pub scans: FileEntry,
+    /// `objects-<i>-<k>.parquet`.
+    pub objects: FileEntry,
+}
+
+/// Class statistics: counts per class name (every class of [`sim::truth::CLASS_MAP`]).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ClassStats {
+    /// Beams whose true ray hits the class (`class_id` of `scans`).
+    pub beams: BTreeMap<String, u64>,
+    /// Of those, beams with a measured (finite) range.
+    pub returns: BTreeMap<String, u64>,
+    /// Rows of `objects`.
+    pub object_rows: BTreeMap<String, u64>,
+    /// Rows of `objects` with `moving` true.
+    pub moving_object_rows: BTreeMap<String, u64>,
+}
+
+const CLASSES: usize = sim::truth::CLASS_MAP.len();
+
+#[derive(Clone, Copy, Default)]
+struct Counts {
+    beams: [u64; CLASSES],
+    returns: [u64; CLASSES],
+    objects: [u64; CLASSES],
+    moving: [u64; CLASSES],
+}
+
+impl Counts {
+    fn add(&mut self, frame: &Frame) {
+        for (class, range) in frame.truth.beams.class_id.iter().zip(&frame.scan.ranges) {
+            let c = usize::from(*class);
+            if let Some(b) = self.beams.get_mut(c) {
+                *b += 1;
+            }
+            if range.is_finite()
+                && let Some(r) = self.returns.get_mut(c)
+            {
+                *r += 1;
+            }
+        }
+        for o in &frame.truth.objects {
+            let c = usize::from(o.class.id());
+            if let Some(n) = self.objects.get_mut(c) {
+                *n += 1;
+            }
+            if o.moving
+                && let Some(n) = self.moving.get_mut(c)
+            {
+                *n += 1;
+            }
+        }
+    }
+
+    fn stats(&self) -> ClassStats {
+        let map = |counts: &[u64; CLASSES]| -> BTreeMap<String, u64> {
+            sim::truth::CLASS_MAP
+                .iter()
+                .zip(counts)
+                .map(|((_, name), n)| ((*name).to_owned(), *n))
+                .collect()
+        };
+        ClassStats {
+            beams: map(&self.beams),
+            returns: map(&self.returns),
+            object_rows: map(&self.objects),
+            moving_object_rows: map(&self.moving),
+        }
+    }
+}
+
+impl ClassStats {
+    fn merge(&mut self, other: &ClassStats) {
+        for (mine, theirs) in [
+            (&mut self.beams, &other.beams),
+            (&mut self.returns, &other.returns),
+            (&mut self.object_rows, &other.object_rows),
+            (&mut self.moving_object_rows, &other.moving_object_rows),
+        ] {
+            for (k, v) in theirs {
+                *mine.entry(k.clone()).or_default() += v;
+            }
+        }
+    }
+}
+
+/// `scenario-<i>.json`: one scenario's files and facts, written after its files.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ScenarioManifest {
+    /// [`SCHEMA_VERSION`].
+    pub schema_version: u32,
+    /// Index in the scenario list.
+    pub index: usize,
+    /// Scenario name.
+    pub name: String,
+    /// What decides its files.
+    pub spec: ScenarioSpec,
+    /// The seed simulated.
+    pub seed: u64,
+    /// SHA-256 of the scenario's RON text (generated or read).
+    pub scenario_sha256: String,
+    /// Its split.
+    pub split: SplitName,
+    /// The point in [0, 1) its split was chosen from: the first 8 bytes of
+    /// SHA-256(`<name>#<seed>`) over 2^64.
+    pub split_point: f64,
+    /// Simulated duration, seconds.
+    pub duration: f64,
+    /// Sensor parameters (as in `urbanscan simulate`'s manifest).
+    pub sensor: serde_json::Value,
+    /// Frames (scans) simulated.
+    pub frames: u64,
+    /// Object rows.
+    pub object_rows: u64,
+    /// Contacts that started during the run.
+    pub collisions: u64,
+    /// Parquet shards (empty without the Parquet format).
+    pub shards: Vec<ShardEntry>,
+    /// The MCAP file (absent without the MCAP format); `rows` counts every message.
+    pub mcap: Option<FileEntry>,
+    /// Messages per MCAP topic.
+    pub mcap_topics: BTreeMap<String, u64>,
+    /// Class statistics.
+    pub stats: ClassStats,
+}
+
+impl ScenarioManifest {
+    /// Every file of the scenario but its manifest.
+    pub fn files(&self) -> Vec<&FileEntry> {
+        let mut files: Vec<&FileEntry> = self
+            .shards
+            .iter()
+            .flat_map(|s| [&s.scans, &s.objects])
+            .collect();
+        files.extend(self.mcap.as_ref());
+        files
+    }
+}
+
+/// A scenario's line in `manifest.json`.
+#[derive(Clone, Debug, Serialize)]
+struct ScenarioLine {
+    index: usize,
+    name: String,
+    seed: u64,
+    split: SplitName,
+    scenario_sha256: String,
+    frames: u64,
+    object_rows: u64,
+    manifest: String,
+    manifest_sha256: String,
+    scans: Vec<String>,
+    objects: Vec<String>,
+    mcap: Option<String>,
+    files: BTreeMap<String, String>,
+}
+
+#[derive(Clone, Debug, Default, Serialize)]
+struct SplitTotals {
+    scenarios: u64,
+    frames: u64,
+    object_rows: u64,
+}
+
+#[derive(Clone, Debug, Serialize)]
+#[serde(rename_all = "snake_case")]
+enum SourceFacts {
+    Generator {
+        seeds: [u64; 2],
+        blocks: (usize, usize),
+        traffic: String,
+    },
+    Scenarios {
+        files: Vec<String>,
+    },
+}
+
+/// `manifest.json`.
+#[derive(Clone, Debug, Serialize)]
+struct DatasetManifest {
+    schema_version: u32,
+    format_version: u32,
+    tool_version: &'static str,
+    licence: &'static str,
+    classes: BTreeMap<u8, &'static str>,
+    source: SourceFacts,
+    duration: Option<f64>,
+    frames_per_shard: usize,
+    formats: Formats,
+    split: Split,
+    /// Sensor parameters when every scenario present has the same (else see the
+    /// per-scenario manifests).
+    sensor: Option<serde_json::Value>,
+    scenarios_expected: usize,
+    scenarios_present: usize,
+    complete: bool,
+    missing: Vec<usize>,
+    seeds: Vec<u64>,
+    frames: u64,
+    object_rows: u64,
+    collisions: u64,
+    splits: BTreeMap<SplitName, SplitTotals>,
+    stats: ClassStats,
+    scenarios: Vec<ScenarioLine>,
+}
+
+// ---------------------------------------------------------------------------------------
+// File names.
+
+fn tag(index: usize) -> String {
+    format!("{index:05}")
+}
+
+/// `scans-<i>-<k>.parquet`.
+pub fn scans_name(index: usize, shard: usize) -> String {
+    format!("scans-{}-{shard:04}.parquet", tag(index))
+}
+
+/// `objects-<i>-<k>.parquet`.
+pub fn objects_name(index: usize, shard: usize) -> String {
+    format!("objects-{}-{shard:04}.parquet", tag(index))
+}
+
+/// `scan-<i>.mcap`.
+pub fn mcap_name(index: usize) -> String {
+    format!("scan-{}.mcap", tag(index))
+}
+
+/// `scenario-<i>.json`.
+pub fn scenario_manifest_name(index: usize) -> String {
+    format!("scenario-{}.json", tag(index))
+}
+
+const PARTIAL: &str = ".partial";
+const TOP_LEVEL: [&str; 3] = ["manifest.json", "README.md", "timing.json"];
+
+/// The scenario index a dataset file name belongs to (partial or not), if any.
+fn scenario_of(name: &str) -> Option<usize> {
+    let name = name.strip_suffix(PARTIAL).unwrap_or(name);
+    let digits = if let Some(rest) = name.strip_prefix("scenario-") {
+        rest.strip_suffix(".json")?
+    } else if let Some(rest) = name.strip_prefix("scan-") {
+        rest.strip_suffix(".mcap")?
+    } else if let Some(rest) = name
+        .strip_prefix("scans-")
+        .or_else(|| name.strip_prefix("objects-"))
+    {
+        rest.strip_suffix(".parquet")?.split_once('-')?.0
+    } else {
+        return None;
+    };
+    if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    digits.parse().ok()
+}
+
+/// A top-level temporary: `manifest.json.<tag>.partial` and the like.
+fn is_top_level_partial(name: &str) -> bool {
+    name.strip_suffix(PARTIAL).is_some_and(|stem| {
+        TOP_LEVEL.iter().any(|t| {
+            stem.strip_prefix(t)
+                .is_some_and(|rest| rest.starts_with('.'))
+        })
+    })
+}
+
+fn list_dir(dir: &Path) -> Result<Vec<String>, OutputError> {
+    let mut names = Vec::new();
+    for entry in std::fs::read_dir(dir).map_err(|e| OutputError::io(dir, e))? {
+        let entry = entry.map_err(|e| OutputError::io(dir, e))?;
+        if let Ok(name) = entry.file_name().into_string() {
+            names.push(name);
+        }
+    }
+    names.sort();
+    Ok(names)
+}
+
+// ---------------------------------------------------------------------------------------
+// Crash-safe writing.
+
+/// The dataset directory and the files renamed into it by this process.
+struct Dir {
+    path: PathBuf,
+    abort_after: Option<usize>,
+    renamed: AtomicUsize,
+}
+
+impl Dir {
+    fn file(&self, name: &str) -> PathBuf {
+        self.path.join(name)
+    }
+
+    fn partial(&self, name: &str) -> PathBuf {
+        self.path.join(format!("{name}{PARTIAL}"))
+    }
+
+    /// Makes renames and removals in the directory durable (`fsync` of the directory; a
+    /// no-op where directories cannot be synced).
+    fn sync_dir(&self) -> Result<(), OutputError> {
+        #[cfg(unix)]
+        {
+            let d = std::fs::File::open(&self.path).map_err(|e| OutputError::io(&self.path, e))?;
+            d.sync_all().map_err(|e| OutputError::io(&self.path, e))?;
+        }
+        Ok(())
+    }
+
+    /// Renames a complete, synced temporary into place; the abort hook counts here.
+    fn commit(&self, temporary: &Path, name: &str) -> Result<(), OutputError> {
+        let target = self.file(name);
+        std::fs::rename(temporary, &target).map_err(|e| OutputError::io(&target, e))?;
+        self.sync_dir()?;
+        let n = self.renamed.fetch_add(1, Ordering::SeqCst) + 1;
+        if self.abort_after.is_some_and(|limit| n >= limit) {
+            std::process::abort();
+        }
+        Ok(())
+    }
+
+    /// Writes `bytes` to `temporary`, syncs it and renames it to `name`.
+    fn write_file(&self, temporary: &Path, name: &str, bytes: &[u8]) -> Result<(), OutputError> {
+        let mut f = std::fs::File::create(temporary).map_err(|e| OutputError::io(temporary, e))?;
+        f.write_all(bytes)
+            .and_then(|()| f.sync_all())
+            .map_err(|e| OutputError::io(temporary, e))?;
+        drop(f);
+        self.commit(temporary, name)
+    }
+
+    fn remove(&self, name: &str) -> Result<(), OutputError> {
+        let path = self.file(name);
+        match std::fs::remove_file(&path) {
+            Ok(()) => Ok(()),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+            Err(e) => Err(OutputError::io(&path, e)),
+        }
+    }
+}
+
+fn json_bytes<T: Serialize>(path: &Path, value: &T) -> Result<Vec<u8>, OutputError> {
+    let mut text = serde_json::to_vec_pretty(value).map_err(|source| OutputError::Json {
+        path: path.display().to_string(),
+        source,
+    })?;
+    text.push(b'\n');
+    Ok(text)
+}
+
+// ---------------------------------------------------------------------------------------
+// Planning.
+
+/// One scenario of the list, before it is built.
+struct Planned {
+    index: usize,
+    /// `<name>#<seed>`, the key of its split.
+    split_key: String,
+    spec: ScenarioSpec,
+    /// For files: the loaded scenario and its text (loaded up front so that bad files fail
+    /// before any work). For generated cities: `None` (generated when built).
+    loaded: Option<(Scenario, String)>,
+}
+
+fn spec_for(options: &DatasetOptions, source: ScenarioSource) -> ScenarioSpec {
+    ScenarioSpec {
+        source,
+        duration: options.duration,
+        frames_per_shard: options.frames_per_shard,
+        formats: options.formats,
+        split: options.split,
+        tool_version: env!("CARGO_PKG_VERSION").to_owned(),
+        format_version: FORMAT_VERSION,
+    }
+}
+
+fn scenario_count(source: &Source) -> usize {
+    match source {
+        Source::Generator { seeds, .. } => {
+            usize::try_from(seeds.end.saturating_sub(seeds.start)).unwrap_or(usize::MAX)
+        }
+        Source::Scenarios(paths) => paths.len(),
+    }
+}
+
+fn owned(options: &DatasetOptions, index: usize) -> bool {
+    options.shard.is_none_or(|(i, n)| index % n == i)
+}
+
+/// The expected spec of scenario `index` and, when `load`, the plan to build it.
+fn plan(options: &DatasetOptions, index: usize, load: bool) -> Result<Planned, DatasetError> {
+    match &options.source {
+        Source::Generator {
+            seeds,
+            blocks,
+            traffic,
+        } => {
+            let seed = seeds.start + index as u64;
+            let city = CityOptions {
+                seed,
+                blocks: *blocks,
+                traffic: *traffic,
+            };
+            Ok(Planned {
+                index,
+                split_key: format!("{}#{seed}", sim::generate::scenario_name(&city)),
+                spec: spec_for(
+                    options,
+                    ScenarioSource::Generator {
+                        seed,
+                        blocks: *blocks,
+                        traffic: traffic.name().to_owned(),
+                    },
+                ),
+                loaded: None,
+            })
+        }
+        Source::Scenarios(paths) => {
+            let path = paths.get(index).ok_or_else(|| {
+                DatasetError::invalid("--scenarios", &index.to_string(), "no such scenario".into())
+            })?;
+            let (key, sha, loaded) = if load {
+                let (scenario, text) =
+                    crate::defaults::load_scenario(Some(path), &BTreeMap::new())?;
+                let key = format!("{}#{}", scenario.name, scenario.seed);
+                (key, sha256_hex(text.as_bytes()), Some((scenario, text)))
+            } else {
+                let text = std::fs::read(path).map_err(|e| OutputError::io(path, e))?;
+                (String::new(), sha256_hex(&text), None)
+            };
+            Ok(Planned {
+                index,
+                split_key: key,
+                spec: spec_for(
+                    options,
+                    ScenarioSource::File {
+                        path: path.display().to_string(),
+                        sha256: sha,
+                    },
+                ),
+                loaded,
+            })
+        }
+    }
+}
+
+/// The point in [0, 1) of a split key.
+fn split_point(key: &str) -> f64 {
+    let digest = Sha256::digest(key.as_bytes());
+    let mut first = [0u8; 8];
+    for (dst, src) in first.iter_mut().zip(digest.iter()) {
+        *dst = *src;
+    }
+    (u64::from_be_bytes(first) >> 11) as f64 / (1u64 << 53) as f64
+}
+
+// ---------------------------------------------------------------------------------------
+// Building one scenario.
+
+fn read_scenario_manifest(path: &Path) -> Option<ScenarioManifest> {
+    let text = std::fs::read(path).ok()?;
+    serde_json::from_slice(&text).ok()
+}
+
+/// The manifest, if present, made with `spec` and with every file matching its checksum.
+fn verified(dir: &Dir, planned: &Planned) -> Option<ScenarioManifest> {
+    let manifest = read_scenario_manifest(&dir.file(&scenario_manifest_name(planned.index)))?;
+    if manifest.schema_version != SCHEMA_VERSION
+        || manifest.index != planned.index
+        || manifest.spec != planned.spec
+    {
+        return None;
+    }
+    let intact = manifest
+        .files()
+        .iter()
+        .all(|f| sha256_file(&dir.file(&f.file)).is_ok_and(|sha| sha == f.sha256));
+    intact.then_some(manifest)
+}
+
+struct Shard {
+    k: usize,
+    first_frame: u64,
+    writer: DatasetWriter,
+}
+
+fn open_shard(dir: &Dir, index: usize, k: usize, first_frame: u64) -> Result<Shard, OutputError> {
+    let writer = DatasetWriter::create_files(
+        &dir.partial(&scans_name(index, k)),
+        &dir.partial(&objects_name(index, k)),
+    )?;
+    Ok(Shard {
+        k,
+        first_frame,
+        writer,
+    })
+}
+
+fn close_shard(dir: &Dir, index: usize, shard: Shard) -> Result<ShardEntry, OutputError> {
+    let (frames, object_rows) = shard.writer.finish_synced()?;
+    let entry = |name: String, rows: u64| -> Result<FileEntry, OutputError> {
+        let temporary = dir.partial(&name);
+        let sha256 = sha256_file(&temporary)?;
+        dir.commit(&temporary, &name)?;
+        Ok(FileEntry {
+            file: name,
+            rows,
+            sha256,
+        })
+    };
+    let scans = entry(scans_name(index, shard.k), frames)?;
+    let objects = entry(objects_name(index, shard.k), object_rows)?;
+    Ok(ShardEntry {
+        shard: shard.k,
+        first_frame: shard.first_frame,
+        frames,
+        scans,
+        objects,
+    })
+}
+
+/// Builds one scenario from scratch (its earlier files, if any, are removed first, the
+/// manifest before anything else).
+fn build_scenario(
+    dir: &Dir,
+    options: &DatasetOptions,
+    planned: Planned,
+    existing: &[String],
+) -> Result<ScenarioManifest, DatasetError> {
+    let index = planned.index;
+    let manifest_name = scenario_manifest_name(index);
+    dir.remove(&manifest_name)?;
+    dir.sync_dir()?;
+    for name in existing {
+        dir.remove(name)?;
+    }
+
+    let (scenario, text) = match planned.loaded {
+        Some(loaded) => loaded,
+        None => match &planned.spec.source {
+            ScenarioSource::Generator {
+                seed,
+                blocks,
+                traffic,
+            } => {
+                let traffic: Traffic = traffic.parse().unwrap_or_default();
+                let scenario = sim::generate::generate(&CityOptions {
+                    seed: *seed,
+                    blocks: *blocks,
+                    traffic,
+                })
+                .map_err(|source| DatasetError::Generate {
+                    seed: *seed,
+                    source,
+                })?;
+                let text = sim::generate::to_ron(&scenario);
+                (scenario, text)
+            }
+            ScenarioSource::File { path, .. } => {
+                crate::defaults::load_scenario(Some(Path::new(path)), &BTreeMap::new())?
+            }
+        },
+    };
+    let sim_options = SimOptions {
+        seed: None,
+        duration: options.duration,
+    };
+    let mut simulator =
+        Simulator::new(&scenario, &sim_options).map_err(|source| DatasetError::Sim {
+            scenario: scenario.name.clone(),
+            source,
+        })?;
+    let sensor =
+        serde_json::to_value(crate::simulate::sensor_facts(&simulator)).map_err(|source| {
+            OutputError::Json {
+                path: manifest_name.clone(),
+                source,
+            }
+        })?;
+    let per_shard = options.frames_per_shard as u64;
+    let mut shards = Vec::new();
+    let mut current: Option<Shard> = None;
+    let mut mcap = if options.formats.mcap {
+        Some(McapWriter::create(
+            &dir.partial(&mcap_name(index)),
+            scenario.ego.mount,
+        )?)
+    } else {
+        None
+    };
+    let mut counts = Counts::default();
+    let mut frames = 0u64;
+    let mut object_rows = 0u64;
+    let mut collisions = 0u64;
+    while let Some(frame) = simulator.next_frame() {
+        if options.formats.parquet {
+            let full = current
+                .as_ref()
+                .is_some_and(|s| s.writer.frames() >= per_shard);
+            if full && let Some(shard) = current.take() {
+                shards.push(close_shard(dir, index, shard)?);
+            }
+            let shard = match current.take() {
+                Some(shard) => shard,
+                None => open_shard(dir, index, shards.len(), frames)?,
+            };
+            let shard = current.insert(shard);
+            shard.writer.write(&frame)?;
+        }
+        if let Some(m) = mcap.as_mut() {
+            m.write(&frame)?;
+        }
+        counts.add(&frame);
+        frames += 1;
+        object_rows += frame.truth.objects.len() as u64;
+        collisions += frame.truth.collisions.len() as u64;
+    }
+    if let Some(shard) = current.take() {
+        shards.push(close_shard(dir, index, shard)?);
+    }
+    let (mcap_entry, mcap_topics) = match mcap {
+        Some(m) => {
+            let topics = m.finish()?;
+            let name = mcap_name(index);
+            let temporary = dir.partial(&name);
+            let sha256 = sha256_file(&temporary)?;
+            dir.commit(&temporary, &name)?;
+            let topics: BTreeMap<String, u64> =
+                topics.into_iter().map(|(t, n)| (t.to_owned(), n)).collect();
+            let rows = topics.values().sum();
+            (
+                Some(FileEntry {
+                    file: name,
+                    rows,
+                    sha256,
+                }),
+                topics,
+            )
+        }
+        None => (None, BTreeMap::new()),
+    };
+    let split_point = split_point(&planned.split_key);
+    let manifest = ScenarioManifest {
+        schema_version: SCHEMA_VERSION,
+        index,
+        name: scenario.name.clone(),
+        spec: planned.spec,
+        seed: simulator.seed(),
+        scenario_sha256: sha256_hex(text.as_bytes()),
+        split: options.split.assign(split_point),
+        split_point,
+        duration: simulator.scenario().duration,
+        sensor,
+        frames,
+        object_rows,
+        collisions,
+        shards,
+        mcap: mcap_entry,
+        mcap_topics,
+        stats: counts.stats(),
+    };
+    let temporary = dir.partial(&manifest_name);
+    dir.write_file(
+        &temporary,
+        &manifest_name,
+        &json_bytes(&temporary, &manifest)?,
+    )?;
+    Ok(manifest)
+}
+
+// ---------------------------------------------------------------------------------------
+// The whole dataset.
+
+/// Builds (or completes, or checks) the dataset described by `options`: the scenarios of
+/// this run's shard are built in parallel (rayon), those already complete are kept, and
+/// `manifest.json` and `README.md` are rewritten from every scenario manifest present.
+/// `progress(done, total)` is called, from any thread, as each of this run's scenarios is
+/// done (built or kept), in scenarios.
+///
+/// Same options, same files, byte for byte, whatever the thread count, the sharding or the
+/// interruptions (`timing.json` excepted).
+pub fn build_dataset(
+    options: &DatasetOptions,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> Result<DatasetSummary, DatasetError> {
+    let start = Instant::now();
+    options.validate()?;
+    let out = &options.out;
+    prepare_dir(out)?;
+    let dir = Dir {
+        path: out.clone(),
+        abort_after: std::env::var(ABORT_AFTER_FILES_ENV)
+            .ok()
+            .and_then(|v| v.trim().parse().ok()),
+        renamed: AtomicUsize::new(0),
+    };
+
+    let total = scenario_count(&options.source);
+    let mine: Vec<usize> = (0..total).filter(|&i| owned(options, i)).collect();
+    // Files (and their problems) are checked before any work.
+    let plans: Vec<Planned> = mine
+        .iter()
+        .map(|&i| plan(options, i, true))
+        .collect::<Result<_, _>>()?;
+
+    let mut by_scenario: BTreeMap<usize, Vec<String>> = BTreeMap::new();
+    for name in list_dir(out)? {
+        if let Some(i) = scenario_of(&name) {
+            by_scenario.entry(i).or_default().push(name);
+        }
+    }
+    let done = AtomicUsize::new(0);
+    let assigned = plans.len() as u64;
+    let outcomes: Vec<Result<(bool, u64), DatasetError>> = plans
+        .into_par_iter()
+        .map(|planned| {
+            let index = planned.index;
+            let existing = by_scenario.get(&index).map(Vec::as_slice).unwrap_or(&[]);
+            let result = match verified(&dir, &planned) {
+                Some(manifest) => {
+                    // Complete: remove whatever else carries its index (temporaries, files
+                    // of an older layout).
+                    let keep: BTreeSet<String> = manifest
+                        .files()
+                        .iter()
+                        .map(|f| f.file.clone())
+                        .chain([scenario_manifest_name(index)])
+                        .collect();
+                    for name in existing.iter().filter(|n| !keep.contains(*n)) {
+                        dir.remove(name)?;
+                    }
+                    Ok((false, manifest.frames))
+                }
+                None => build_scenario(&dir, options, planned, existing).map(|m| (true, m.frames)),
+            };
+            let n = done.fetch_add(1, Ordering::SeqCst) as u64 + 1;
+            progress(n, assigned);
+            result
+        })
+        .collect();
+    let mut built = 0;
+    let mut skipped = 0;
+    let mut frames_built = 0;
+    for outcome in outcomes {
+        let (was_built, frames) = outcome?;
+        if was_built {
+            built += 1;
+            frames_built += frames;
+        } else {
+            skipped += 1;
+        }
+    }
+
+    let merged = write_top_level(&dir, options, total)?;
+    let wall_s = start.elapsed().as_secs_f64();
+    let summary = DatasetSummary {
+        dir: out.clone(),
+        scenarios: total,
+        assigned: mine.len(),
+        built,
+        skipped,
+        frames_built,
+        present: merged.scenarios_present,
+        complete: merged.complete,
+        frames: merged.frames,
+        object_rows: merged.object_rows,
+        wall_s,
+    };
+    let timing = serde_json::json!({
+        "shard": options.shard.map(|(i, n)| format!("{i}/{n}")),
+        "threads": rayon::current_num_threads(),
+        "scenarios_built": built,
+        "scenarios_kept": skipped,
+        "frames_built": frames_built,
+        "wall_s": wall_s,
+        "scans_per_s": if wall_s > 0.0 { frames_built as f64 / wall_s } else { 0.0 },
+    });
+    let temporary = dir.file(&format!("timing.json.{}{PARTIAL}", std::process::id()));
+    dir.write_file(&temporary, "timing.json", &json_bytes(&temporary, &timing)?)?;
+    Ok(summary)
+}
+
+/// Creates the directory, or checks that an existing one is empty or holds a dataset.
+fn prepare_dir(out: &Path) -> Result<(), DatasetError> {
+    if out.exists() {
+        if !out.is_dir() {
+            return Err(DatasetError::NotADataset {
+                path: out.display().to_string(),
+            });
+        }
+        let names = list_dir(out)?;
+        let ours = names.is_empty()
+            || names.iter().any(|n| {
+                n == "manifest.json" || scenario_of(n).is_some() || is_top_level_partial(n)
+            });
+        if !ours {
+            return Err(DatasetError::NotADataset {
+                path: out.display().to_string(),
+            });
+        }
+        Ok(())
+    } else {
+        std::fs::create_dir_all(out).map_err(|e| OutputError::io(out, e).into())
+    }
+}
+
+/// Writes `README.md` and `manifest.json` from the scenario manifests present, again until
+/// no scenario manifest appeared meanwhile (so the last of several concurrent shard jobs
+/// writes the complete ones).
+fn write_top_level(
+    dir: &Dir,
+    options: &DatasetOptions,
+    total: usize,
+) -> Result<DatasetManifest, DatasetError> {
+    // The expected specs of every scenario, to tell this dataset's manifests from stale ones.
+    let specs: Vec<ScenarioSpec> = (0..total)
+        .map(|i| plan(options, i, false).map(|p| p.spec))
+        .collect::<Result<_, _>>()?;
+    let own_tag = format!(".{}{PARTIAL}", std::process::id());
+    let mut attempts = 0;
+    loop {
+        attempts += 1;
+        let names = list_dir(&dir.path)?;
+        // Leftover temporaries of top-level files (of killed runs; a concurrent job whose
+        // temporary goes retries its rename).
+        for name in names.iter().filter(|n| is_top_level_partial(n)) {
+            if !name.ends_with(&own_tag) {
+                dir.remove(name)?;
+            }
+        }
+        let present: Vec<String> = names
+            .iter()
+            .filter(|n| n.starts_with("scenario-") && n.ends_with(".json"))
+            .cloned()
+            .collect();
+        let mut manifests = Vec::new();
+        for i in 0..total {
+            let name = scenario_manifest_name(i);
+            if present.binary_search(&name).is_err() {
+                continue;
+            }
+            let path = dir.file(&name);
+            let Ok(bytes) = std::fs::read(&path) else {
+                continue;
+            };
+            let Ok(m) = serde_json::from_slice::<ScenarioManifest>(&bytes) else {
+                continue;
+            };
+            if m.schema_version == SCHEMA_VERSION
+                && m.index == i
+                && specs.get(i).is_some_and(|s| *s == m.spec)
+            {
+                manifests.push((m, sha256_hex(&bytes)));
+            }
+        }
+        let manifest = dataset_manifest(options, total, &manifests);
+        let card = dataset_card(options, &manifest);
+        for (name, bytes) in [
+            ("README.md", card.into_bytes()),
+            (
+                "manifest.json",
+                json_bytes(Path::new("manifest.json"), &manifest)?,
+            ),
+        ] {
+            let temporary = dir.file(&format!("{name}{own_tag}"));
+            // A concurrent job may remove our temporary as a leftover: write it again.
+            let mut tries = 0;
+            loop {
+                tries += 1;
+                match dir.write_file(&temporary, name, &bytes) {
+                    Err(OutputError::Io { source, .. })
+                        if source.kind() == std::io::ErrorKind::NotFound && tries < 5 => {}
+                    other => {
+                        other?;
+                        break;
+                    }
+                }
+            }
+        }
+        let after: Vec<String> = list_dir(&dir.path)?
+            .into_iter()
+            .filter(|n| n.starts_with("scenario-") && n.ends_with(".json"))
+            .collect();
+        if after == present || attempts >= 10 {
+            return Ok(manifest);
+        }
+    }
+}
+
+fn dataset_manifest(
+    options: &DatasetOptions,
+    total: usize,
+    manifests: &[(ScenarioManifest, String)],
+) -> DatasetManifest {
+    let mut stats = ClassStats::default();
+    let mut splits: BTreeMap<SplitName, SplitTotals> = SplitName::ALL
+        .iter()
+        .map(|s| (*s, SplitTotals::default()))
+        .collect();
+    let mut lines = Vec::new();
+    let mut sensors = BTreeSet::new();
+    let mut sensor = None;
+    for (m, sha) in manifests {
+        stats.merge(&m.stats);
+        let t = splits.entry(m.split).or_default();
+        t.scenarios += 1;
+        t.frames += m.frames;
+        t.object_rows += m.object_rows;
+        let key = m.sensor.to_string();
+        if sensors.insert(key) {
+            sensor = Some(m.sensor.clone());
+        }
+        lines.push(ScenarioLine {
+            index: m.index,
+            name: m.name.clone(),
+            seed: m.seed,
+            split: m.split,
+            scenario_sha256: m.scenario_sha256.clone(),
+            frames: m.frames,
+            object_rows: m.object_rows,
+            manifest: scenario_manifest_name(m.index),
+            manifest_sha256: sha.clone(),
+            scans: m.shards.iter().map(|s| s.scans.file.clone()).collect(),
+            objects: m.shards.iter().map(|s| s.objects.file.clone()).collect(),
+            mcap: m.mcap.as_ref().map(|f| f.file.clone()),
+            files: m
+                .files()
+                .iter()
+                .map(|f| (f.file.clone(), f.sha256.clone()))
+                .collect(),
+        });
+    }
+    let present: BTreeSet<usize> = manifests.iter().map(|(m, _)| m.index).collect();
+    let missing: Vec<usize> = (0..total).filter(|i| !present.contains(i)).collect();
+    let source = match &options.source {
+        Source::Generator {
+            seeds,
+            blocks,
+            traffic,
+        } => SourceFacts::Generator {
+            seeds: [seeds.start, seeds.end],
+            blocks: *blocks,
+            traffic: traffic.name().to_owned(),
+        },
+        Source::Scenarios(paths) => SourceFacts::Scenarios {
+            files: paths.iter().map(|p| p.display().to_string()).collect(),
+        },
+    };
+    DatasetManifest {
+        schema_version: SCHEMA_VERSION,
+        format_version: FORMAT_VERSION,
+        tool_version: env!("CARGO_PKG_VERSION"),
+        licence: LICENCE,
+        classes: class_map(),
+        source,
+        duration: options.duration,
+        frames_per_shard: options.frames_per_shard,
+        formats: options.formats,
+        split: options.split,
+        sensor: if sensors.len() == 1 { sensor } else { None },
+        scenarios_expected: total,
+        scenarios_present: manifests.len(),
+        complete: missing.is_empty(),
+        missing,
+        seeds: manifests.iter().map(|(m, _)| m.seed).collect(),
+        frames: manifests.iter().map(|(m, _)| m.frames).sum(),
+        object_rows: manifests.iter().map(|(m, _)| m.object_rows).sum(),
+        collisions: manifests.iter().map(|(m, _)| m.collisions).sum(),
+        splits,
+        stats,
+        scenarios: lines,
+    }
+}
+
+/// The command that makes this dataset (without `--shard`: every shard job makes the
+/// same dataset).
+pub fn command_line(options: &DatasetOptions) -> String {
+    let mut c = String::from("urbanscan dataset");
+    match &options.source {
+        Source::Generator {
+            seeds,
+            blocks,
+            traffic,
+        } => {
+            let _ = write!(
+                c,
+                " --generator city --seeds {}..{} --blocks {}x{} --traffic {traffic}",
+                seeds.start, seeds.end, blocks.0, blocks.1
+            );
+        }
+        Source::Scenarios(paths) => {
+            c.push_str(" --scenarios");
+            for p in paths {
+                let _ = write!(c, " {}", p.display());
+            }
+        }
+    }
+    let out = options
+        .out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| options.out.display().to_string());
+    let _ = write!(c, " --out {out}");
+    let _ = write!(c, " --frames-per-shard {}", options.frames_per_shard);
+    let formats: Vec<&str> = [
+        (options.formats.parquet, "parquet"),
+        (options.formats.mcap, "mcap"),
+    ]
+    .iter()
+    .filter(|(on, _)| *on)
+    .map(|(_, n)| *n)
+    .collect();
+    let _ = write!(c, " --format {}", formats.join(","));
+    let s = options.split;
+    let _ = write!(
+        c,
+        " --split train={},val={},test={}",
+        s.train, s.val, s.test
+    );
+    if let Some(d) = options.duration {
+        let _ = write!(c, " --duration {d}");
+    }
+    c
+}
+
+fn dataset_card(options: &DatasetOptions, m: &DatasetManifest) -> String {
+    let mut c = String::new();
+    let _ = writeln!(c, "# urbanscan dataset\n");
+    let _ = writeln!(
+        c,
+        "Synthetic labelled 2D laser scans: a simulated SICK LMS200 on a car driving through \
+         urban scenes, every beam and every object labelled with ground truth \
+         (generated by urbanscan {}).\n",
+        m.tool_version
+    );
+    match &options.source {
+        Source::Generator {
+            seeds,
+            blocks,
+            traffic,
+        } => {
+            let _ = writeln!(
+                c,
+                "Source: procedurally generated cities, seeds {}..{} (end excluded), {}x{} blocks, {traffic} traffic.\n",
+                seeds.start, seeds.end, blocks.0, blocks.1
+            );
+        }
+        Source::Scenarios(paths) => {
+            let _ = writeln!(c, "Source: {} scenario files.\n", paths.len());
+        }
+    }
+    let _ = writeln!(c, "## Contents\n");
+    if m.complete {
+        let _ = writeln!(
+            c,
+            "Complete: all {} scenarios are present.\n",
+            m.scenarios_expected
+        );
+    } else {
+        let _ = writeln!(
+            c,
+            "**Incomplete**: {} of {} scenarios are present (missing indices: {}). Rerun the \
+             command below (or the missing shards) to complete it.\n",
+            m.scenarios_present,
+            m.scenarios_expected,
+            m.missing
+                .iter()
+                .map(usize::to_string)
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    let _ = writeln!(
+        c,
+        "| split | scenarios | frames (scan rows) | object rows |"
+    );
+    let _ = writeln!(c, "|---|---|---|---|");
+    for (split, t) in &m.splits {
+        let _ = writeln!(
+            c,
+            "| {} | {} | {} | {} |",
+            split.name(),
+            t.scenarios,
+            t.frames,
+            t.object_rows
+        );
+    }
+    let _ = writeln!(
+        c,
+        "| total | {} | {} | {} |\n",
+        m.scenarios_present, m.frames, m.object_rows
+    );
+    let formats = match (options.formats.parquet, options.formats.mcap) {
+        (true, true) => "Parquet shards and one ROS 2 MCAP bag per scenario",
+        (true, false) => "Parquet shards",
+        _ => "one ROS 2 MCAP bag per scenario",
+    };
+    let _ = writeln!(
+        c,
+        "Files: {formats}; at most {} frames per shard. Splits are assigned per scenario \
+         (from a hash of its name and seed), so no scenario is in two splits. \
+         `manifest.json` lists every scenario with its split, files and SHA-256; \
+         `scenario-<i>.json` holds each scenario's details. Layout and schemas: \
+         urbanscan's `docs/datasets.md` and `docs/outputs.md`.\n",
+        m.frames_per_shard
+    );
+    let _ = writeln!(c, "## Class statistics\n");
+    let _ = writeln!(
+        c,
+        "Beams: beams whose true ray hits the class; returns: of those, beams with a measured \
+         (finite) range; object rows: rows of `objects-*.parquet`; moving fraction: moving \
+         object rows / object rows.\n"
+    );
+    let _ = writeln!(
+        c,
+        "| id | class | beams | returns | object rows | moving object rows | moving fraction |"
+    );
+    let _ = writeln!(c, "|---|---|---|---|---|---|---|");
+    for (id, name) in &m.classes {
+        let get = |map: &BTreeMap<String, u64>| map.get(*name).copied().unwrap_or(0);
+        let rows = get(&m.stats.object_rows);
+        let moving = get(&m.stats.moving_object_rows);
+        let fraction = if rows > 0 {
+            format!("{:.4}", moving as f64 / rows as f64)
+        } else {
+            "-".to_owned()
+        };
+        let _ = writeln!(
+            c,
+            "| {id} | {name} | {} | {} | {rows} | {moving} | {fraction} |",
+            get(&m.stats.beams),
+            get(&m.stats.returns)
+        );
+    }
+    let _ = writeln!(c);
+    let _ = writeln!(c, "## Loading\n");
+    let _ = writeln!(c, "With pyarrow (the training split's scans):\n");
+    let _ = writeln!(
+        c,
+        "```python\n\
+import json\n\
+import pyarrow as pa\n\
+import pyarrow.parquet as pq\n\
+\n\
+manifest = json.load(open(\"manifest.json\"))\n\
+train = [s for s in manifest[\"scenarios\"] if s[\"split\"] == \"train\"]\n\
+scans = pa.concat_tables(pq.read_table(f) for s in train for f in s[\"scans\"])\n\
+objects = pa.concat_tables(pq.read_table(f) for s in train for f in s[\"objects\"])\n\
+print(scans.num_rows, \"scans,\", objects.num_rows, \"object rows\")\n\
+```\n"
+    );
+    let _ = writeln!(
+        c,
+        "With polars (every object row, with the file it came from; frame numbers restart \
+         in each scenario):\n"
+    );
+    let _ = writeln!(
+        c,
+        "```python\n\
+import polars as pl\n\
+\n\
+objects = pl.scan_parquet(\"objects-*.parquet\", include_file_paths=\"file\")\n\
+print(objects.group_by(\"class\").agg(pl.len(), pl.col(\"moving\").mean()).collect())\n\
+```\n"
+    );
+    if options.formats.mcap {
+        let _ = writeln!(
+            c,
+            "The `scan-<i>.mcap` bags (`/scan`, `/tf`, `/tf_static`, `/ground_truth/objects`) \
+             open in Foxglove, `ros2 bag play`, or Python's `mcap-ros2-support`.\n"
+        );
+    }
+    let _ = writeln!(c, "## Licence\n\n{LICENCE}\n");
+    let _ = writeln!(c, "## Made with\n");
+    let _ = writeln!(c, "```sh\n{}\n```\n", command_line(options));
+    let _ = writeln!(
+        c,
+        "(or the same command as N jobs with `--shard I/N`, I = 0 … N−1, into one directory: \
+         the result is the same, byte for byte.)"
+    );
+    c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn file_names_map_back_to_their_scenario() {
+        assert_eq!(scenario_of(&scans_name(3, 1)), Some(3));
+        assert_eq!(scenario_of(&objects_name(12, 0)), Some(12));
+        assert_eq!(scenario_of(&mcap_name(7)), Some(7));
+        assert_eq!(scenario_of(&scenario_manifest_name(0)), Some(0));
+        assert_eq!(scenario_of("scans-00003-0001.parquet.partial"), Some(3));
+        assert_eq!(scenario_of("manifest.json"), None);
+        assert_eq!(scenario_of("scans-x-1.parquet"), None);
+        assert!(is_top_level_partial("manifest.json.123.partial"));
+        assert!(!is_top_level_partial("scenario-00001.json.partial"));
+    }
+
+    #[test]
+    fn split_points_are_spread_and_assigned_by_fraction() {
+        let s = Split::default();
+        let mut counts = BTreeMap::new();
+        for seed in 0..2000 {
+            let u = split_point(&format!("city-{seed}-2x2-medium#{seed}"));
+            assert!((0.0..1.0).contains(&u));
+            *counts.entry(s.assign(u)).or_insert(0) += 1;
+        }
+        assert!(
+            (1500..1700).contains(&counts[&SplitName::Train]),
+            "{counts:?}"
+        );
+        assert!((130..270).contains(&counts[&SplitName::Val]), "{counts:?}");
+        let only_train = Split {
+            train: 1.0,
+            val: 0.0,
+            test: 0.0,
+        };
+        assert_eq!(only_train.assign(0.999_999), SplitName::Train);
+        let no_test = Split {
+            train: 0.5,
+            val: 0.5,
+            test: 0.0,
+        };
+        assert_eq!(no_test.assign(0.999_999_999_999), SplitName::Val);
+    }
+
+    #[test]
+    fn parsers_name_the_bad_value() {
+        assert_eq!(
+            parse_split("train=0.7,val=0.2,test=0.1").unwrap(),
+            Split {
+                train: 0.7,
+                val: 0.2,
+                test: 0.1
+            }
+        );
+        for bad in [
+            "train=0.8,val=0.1",
+            "train=x",
+            "train=0.5,bogus=0.5",
+            "",
+            "train=1.5,val=-0.5",
+        ] {
+            let e = parse_split(bad).unwrap_err().to_string();
+            assert!(
+                e.contains("--split") && e.contains(&format!("{bad:?}")),
+                "{e}"
+            );
+        }
+        assert_eq!(parse_shard("1/4").unwrap(), (1, 4));
+        for bad in ["4/4", "1", "a/2", "0/0"] {
+            let e = parse_shard(bad).unwrap_err().to_string();
+            assert!(e.contains(&format!("{bad:?}")), "{e}");
+        }
+        assert_eq!(
+            parse_formats("parquet,mcap").unwrap(),
+            Formats {
+                parquet: true,
+                mcap: true
+            }
+        );
+        assert!(parse_formats("mcap").is_ok_and(|f| !f.parquet && f.mcap));
+        let e = parse_formats("parquet,csv").unwrap_err().to_string();
+        assert!(e.contains("\"csv\""), "{e}");
+        assert!(parse_formats(",").is_err());
+        assert_eq!(parse_seeds("3..5").unwrap(), 3..5);
+        assert!(
+            parse_seeds("5..5")
+                .unwrap_err()
+                .to_string()
+                .contains("\"5..5\"")
+        );
+    }
+
+    #[test]
+    fn the_command_line_names_every_option_but_the_shard() {
+        let mut o = DatasetOptions::new(
+            Source::Generator {
+                seeds: 0..8,
+                blocks: (2, 2),
+                traffic: Traffic::Light,
+            },
+            "/tmp/x/city-ds",
+        );
+        o.shard = Some((1, 2));
+        o.duration = Some(5.0);
+        assert_eq!(
+            command_line(&o),
+            "urbanscan dataset --generator city --seeds 0..8 --blocks 2x2 --traffic light \
+             --out city-ds --frames-per-shard 10000 --format parquet \
+             --split train=0.8,val=0.1,test=0.1 --duration 5"
+        );
+    }
+}
