@@ -36,6 +36,51 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .unwrap_or_default()
             .trim()
     );
+    // Baseline: the same cities generated and simulated on every core, nothing written.
+    let start = Instant::now();
+    let seeds: Vec<u64> = (0..cities).collect();
+    let setup = std::sync::Mutex::new(0.0f64);
+    let frames: u64 = {
+        use rayon::prelude::*;
+        seeds
+            .par_iter()
+            .map(|&seed| -> Result<u64, String> {
+                let t = Instant::now();
+                let city = sim::generate::generate(&sim::generate::CityOptions {
+                    seed,
+                    blocks,
+                    traffic,
+                })
+                .map_err(|e| e.to_string())?;
+                let mut simulator = sim::Simulator::new(
+                    &city,
+                    &sim::SimOptions {
+                        seed: None,
+                        duration: Some(duration),
+                    },
+                )
+                .map_err(|e| e.to_string())?;
+                if let Ok(mut s) = setup.lock() {
+                    *s += t.elapsed().as_secs_f64();
+                }
+                let mut n = 0;
+                while let Some(frame) = simulator.next_frame() {
+                    std::hint::black_box(&frame);
+                    n += 1;
+                }
+                Ok(n)
+            })
+            .collect::<Result<Vec<u64>, String>>()?
+            .iter()
+            .sum()
+    };
+    let wall = start.elapsed().as_secs_f64();
+    println!(
+        "  {:<15} {frames:>7} scans in {wall:>6.2} s: {:>8.0} scans/s (generation and world set-up {:.2} s of thread time)",
+        "simulate only",
+        frames as f64 / wall,
+        setup.lock().map(|s| *s).unwrap_or(0.0)
+    );
     for (label, formats) in [
         (
             "Parquet",
