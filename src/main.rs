@@ -116,8 +116,9 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
-    /// Run the detector on a recorded log (CARMEN `FLASER`/`ROBOTLASER1`, or JSON lines;
-    /// plain or .gz) and write `detections.jsonl`.
+    /// Run the detector on a recorded log (CARMEN `FLASER`/`ROBOTLASER1` or JSON lines,
+    /// plain or .gz; or an MCAP file of ROS 2 LaserScan messages) and write
+    /// `detections.jsonl`.
     Detect {
         /// The recording.
         #[arg(long)]
@@ -131,6 +132,9 @@ enum Command {
         /// Initial guess of the registration (overrides the configuration's).
         #[arg(long, value_enum)]
         prior: Option<Prior>,
+        /// The LaserScan topic of an MCAP recording (default /scan).
+        #[arg(long)]
+        topic: Option<String>,
         #[command(flatten)]
         viz: DetectViz,
     },
@@ -178,6 +182,45 @@ enum Command {
         /// Output directory (kept between runs: it holds the cache).
         #[arg(long)]
         out: PathBuf,
+    },
+    /// Build a dataset: many scenarios (generated cities, one per seed, or scenario files)
+    /// simulated in parallel into sharded Parquet (and ROS 2 MCAP) files with train/val/test
+    /// splits, manifests and a dataset card. Resumable; `--shard I/N` jobs can share the
+    /// directory (docs/datasets.md).
+    Dataset {
+        /// Generate the scenarios: `city`, one procedurally generated city per seed.
+        #[arg(long, value_enum, requires = "seeds", conflicts_with = "scenarios")]
+        generator: Option<GeneratorKind>,
+        /// Seeds as A..B (B excluded), with --generator.
+        #[arg(long, value_parser = parse_dataset_seeds)]
+        seeds: Option<std::ops::Range<u64>>,
+        /// Blocks as WxH (1 to 30 each), with --generator.
+        #[arg(long, default_value = "4x4", value_parser = parse_blocks)]
+        blocks: (usize, usize),
+        /// Traffic level, with --generator: none, light, medium or heavy.
+        #[arg(long, default_value = "medium")]
+        traffic: sim::generate::Traffic,
+        /// Scenario files (instead of --generator), each with its own seed.
+        #[arg(long, num_args = 1.., required_unless_present = "generator")]
+        scenarios: Vec<PathBuf>,
+        /// The dataset directory (created; may already hold this dataset, in part).
+        #[arg(long)]
+        out: PathBuf,
+        /// Most frames per Parquet shard.
+        #[arg(long, default_value_t = urbanscan::dataset::DEFAULT_FRAMES_PER_SHARD)]
+        frames_per_shard: usize,
+        /// Build only the scenarios whose index is I modulo N (I/N, I < N).
+        #[arg(long, value_parser = parse_dataset_shard)]
+        shard: Option<(usize, usize)>,
+        /// Files per scenario: parquet, mcap, or parquet,mcap.
+        #[arg(long = "format", default_value = "parquet", value_parser = parse_dataset_formats)]
+        formats: urbanscan::dataset::Formats,
+        /// Fractions of the scenarios per split (summing to 1).
+        #[arg(long, default_value = "train=0.8,val=0.1,test=0.1", value_parser = parse_dataset_split)]
+        split: urbanscan::dataset::Split,
+        /// Simulated duration of every scenario, seconds (overrides the scenarios').
+        #[arg(long)]
+        duration: Option<f64>,
     },
     /// Write a procedurally generated city as a scenario file: a street grid with
     /// buildings, furniture, parked cars, traffic lights, traffic and an ego route. Same
@@ -347,8 +390,51 @@ fn dispatch(command: Command) -> Result<(), Failure> {
             out,
             config,
             prior,
+            topic,
             viz,
-        } => Ok(detect_cmd(&input, &out, config.as_deref(), prior, &viz)?),
+        } => Ok(detect_cmd(
+            &input,
+            &out,
+            config.as_deref(),
+            prior,
+            topic.as_deref(),
+            &viz,
+        )?),
+        Command::Dataset {
+            generator,
+            seeds,
+            blocks,
+            traffic,
+            scenarios,
+            out,
+            frames_per_shard,
+            shard,
+            formats,
+            split,
+            duration,
+        } => {
+            let source = match (generator, seeds) {
+                (Some(GeneratorKind::City), Some(seeds)) => urbanscan::dataset::Source::Generator {
+                    seeds,
+                    blocks,
+                    traffic,
+                },
+                (Some(GeneratorKind::City), None) => {
+                    return Err(anyhow::anyhow!("--generator city needs --seeds A..B").into());
+                }
+                (None, _) => urbanscan::dataset::Source::Scenarios(scenarios),
+            };
+            let options = urbanscan::dataset::DatasetOptions {
+                source,
+                out,
+                frames_per_shard,
+                shard,
+                formats,
+                split,
+                duration,
+            };
+            Ok(dataset_cmd(&options)?)
+        }
         Command::Bench { json, scans, drive } => Ok(bench_cmd(json, scans, drive)?),
         Command::Sweep {
             scenario,
@@ -556,6 +642,26 @@ fn import_osm_cmd(
 
 fn parse_blocks(text: &str) -> Result<(usize, usize), String> {
     sim::generate::parse_blocks(text).map_err(|e| e.to_string())
+}
+
+/// Scenario generators of `urbanscan dataset`.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+enum GeneratorKind {
+    /// Procedurally generated cities (`urbanscan generate`).
+    City,
+}
+
+fn parse_dataset_seeds(s: &str) -> Result<std::ops::Range<u64>, String> {
+    urbanscan::dataset::parse_seeds(s).map_err(|e| e.to_string())
+}
+fn parse_dataset_shard(s: &str) -> Result<(usize, usize), String> {
+    urbanscan::dataset::parse_shard(s).map_err(|e| e.to_string())
+}
+fn parse_dataset_formats(s: &str) -> Result<urbanscan::dataset::Formats, String> {
+    urbanscan::dataset::parse_formats(s).map_err(|e| e.to_string())
+}
+fn parse_dataset_split(s: &str) -> Result<urbanscan::dataset::Split, String> {
+    urbanscan::dataset::parse_split(s).map_err(|e| e.to_string())
 }
 
 fn generate_cmd(
@@ -1074,6 +1180,7 @@ fn detect_cmd(
     out: &Path,
     config: Option<&Path>,
     prior: Option<Prior>,
+    topic: Option<&str>,
     viz: &DetectViz,
 ) -> Result<()> {
     use detector::config::InitialGuess;
@@ -1085,7 +1192,7 @@ fn detect_cmd(
             Prior::Odometry => InitialGuess::Odometry,
         };
     }
-    let reader = detector::io::open(input)?;
+    let reader = detector::io::open_recording(input, topic)?;
     let staging = urbanscan::output::StagingDir::new(out)?;
     let path = staging.path("detections.jsonl");
     let file = std::fs::File::create(&path)
@@ -1154,5 +1261,39 @@ fn detect_cmd(
             a.within_5cm_1deg * 100.0
         );
     }
+    Ok(())
+}
+
+fn dataset_cmd(options: &urbanscan::dataset::DatasetOptions) -> Result<()> {
+    let bar = ProgressBar::new(0);
+    if std::io::stderr().is_terminal() {
+        bar.set_style(
+            ProgressStyle::with_template("{bar:40} {pos}/{len} scenarios {elapsed_precise}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+    } else {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let summary = urbanscan::dataset::build_dataset(options, &|done, total| {
+        bar.set_length(total);
+        bar.set_position(done);
+    })?;
+    bar.finish_and_clear();
+    println!(
+        "{} of {} scenarios built, {} kept ({} frames simulated in {:.1} s); {} scenarios, {} frames in {}{}",
+        summary.built,
+        summary.assigned,
+        summary.skipped,
+        summary.frames_built,
+        summary.wall_s,
+        summary.present,
+        summary.frames,
+        summary.dir.display(),
+        if summary.complete {
+            ""
+        } else {
+            " (incomplete: other shards missing)"
+        }
+    );
     Ok(())
 }
