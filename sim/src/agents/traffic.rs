@@ -629,6 +629,11 @@ impl Traffic {
                 continue;
             }
             let p = body.state.pose.translation();
+            // Most bodies are far: a cheap bound first, then the exact test as before.
+            let reach_bound = config.lookahead + body.shape.radius_bound() + half_length;
+            if surely_beyond(p, position.0, reach_bound) {
+                continue;
+            }
             let reach = config.lookahead + body.shape.bounding_radius() + half_length;
             if (p[0] - position.0[0]).hypot(p[1] - position.0[1]) > reach {
                 continue;
@@ -729,6 +734,12 @@ impl Traffic {
             if body.object == object {
                 continue;
             }
+            // The outline is within `radius_bound` of the centre: far bodies skip the exact
+            // nearest point.
+            let centre = body.state.pose.translation();
+            if surely_beyond(centre, *p, config.cutoff + body.shape.radius_bound()) {
+                continue;
+            }
             let nearest = nearest_point(&body.shape, &body.state.pose, *p);
             let distance = (p[0] - nearest[0]).hypot(p[1] - nearest[1]);
             if distance <= config.cutoff {
@@ -766,6 +777,17 @@ fn advance_target(target: &mut usize, looping: bool, count: usize, done: &mut bo
     } else {
         *done = true;
     }
+}
+
+/// Whether `a` and `b` are certainly more than `distance` apart: squared lengths, no
+/// square root, and a margin (1 µm, plus 1e-9 relative) far above the rounding of the exact
+/// tests it precedes, so that a body it skips is one those tests would have skipped too
+/// (results stay bit for bit the same).
+fn surely_beyond(a: Vec2, b: Vec2, distance: f64) -> bool {
+    let dx = a[0] - b[0];
+    let dy = a[1] - b[1];
+    let d = distance * (1.0 + 1e-9) + 1e-6;
+    d > 0.0 && dx * dx + dy * dy > d * d
 }
 
 /// The point of a body's outline nearest `point` (`point` itself when inside).
@@ -845,5 +867,59 @@ impl Driver {
             }
             _ => {}
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    /// The cull as the social planner uses it never skips a body the exact test keeps:
+    /// whenever it says "beyond", the nearest point of the outline is beyond the cutoff,
+    /// for discs (where the bound is tight) and boxes, far from the origin (large
+    /// coordinates, larger rounding) and within rounding of the boundary.
+    #[test]
+    fn the_cull_only_skips_what_the_exact_test_skips() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let cutoff = 5.0;
+        let (mut skipped, mut kept) = (0, 0);
+        for k in 0..400_000 {
+            let shape = if k % 2 == 0 {
+                BodyShape::Disc {
+                    radius: rng.random_range(0.1..1.0),
+                }
+            } else {
+                BodyShape::Box {
+                    half_length: rng.random_range(0.2..2.5),
+                    half_width: rng.random_range(0.2..1.0),
+                }
+            };
+            let pose = Pose2 {
+                x: rng.random_range(-3e3..3e3),
+                y: rng.random_range(-3e3..3e3),
+                yaw: rng.random_range(-3.2..3.2),
+            };
+            let bound = cutoff + shape.radius_bound();
+            let angle: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+            // Points at the bound, within rounding of it, or a little beyond.
+            let r = bound * (1.0 + rng.random_range(-1e-9..1e-9)) + rng.random_range(0.0..2e-6);
+            let p = [pose.x + r * angle.cos(), pose.y + r * angle.sin()];
+            if surely_beyond(pose.translation(), p, bound) {
+                skipped += 1;
+                let nearest = nearest_point(&shape, &pose, p);
+                let distance = (p[0] - nearest[0]).hypot(p[1] - nearest[1]);
+                assert!(distance > cutoff, "{shape:?} {pose:?} {p:?}: {distance}");
+            } else {
+                kept += 1;
+            }
+        }
+        assert!(
+            skipped > 10_000 && kept > 10_000,
+            "{skipped} skipped, {kept} kept"
+        );
+        assert!(surely_beyond([0.0, 0.0], [10.0, 0.0], 9.9));
+        assert!(!surely_beyond([0.0, 0.0], [10.0, 0.0], 10.0));
+        assert!(!surely_beyond([0.0, 0.0], [0.0, 0.0], 0.0));
     }
 }
