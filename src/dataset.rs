@@ -407,21 +407,34 @@ pub fn parse_split(text: &str) -> Result<Split, DatasetError> {
     Ok(split)
 }
 
+/// Two whole numbers `A<separator>B` of option `option`, the error naming `form` (such as
+/// `I/N`) and which of the two is bad.
+fn parse_pair<T: std::str::FromStr>(
+    option: &'static str,
+    text: &str,
+    separator: &str,
+    form: (&str, &str, &str),
+) -> Result<(T, T), DatasetError> {
+    let bad = |reason: String| DatasetError::invalid(option, text, reason);
+    let (a, b) = text
+        .trim()
+        .split_once(separator)
+        .ok_or_else(|| bad(format!("expected {}", form.0)))?;
+    let a = a
+        .trim()
+        .parse()
+        .map_err(|_| bad(format!("{} is not a whole number", form.1)))?;
+    let b = b
+        .trim()
+        .parse()
+        .map_err(|_| bad(format!("{} is not a whole number", form.2)))?;
+    Ok((a, b))
+}
+
 /// Reads `I/N` (whole numbers, `I < N`).
 pub fn parse_shard(text: &str) -> Result<(usize, usize), DatasetError> {
     let bad = |reason: &str| DatasetError::invalid("--shard", text, reason.to_owned());
-    let (i, n) = text
-        .trim()
-        .split_once('/')
-        .ok_or_else(|| bad("expected I/N, such as 0/4"))?;
-    let i: usize = i
-        .trim()
-        .parse()
-        .map_err(|_| bad("I is not a whole number"))?;
-    let n: usize = n
-        .trim()
-        .parse()
-        .map_err(|_| bad("N is not a whole number"))?;
+    let (i, n) = parse_pair("--shard", text, "/", ("I/N, such as 0/4", "I", "N"))?;
     if n == 0 {
         return Err(bad("N must be at least 1"));
     }
@@ -460,23 +473,16 @@ pub fn parse_formats(text: &str) -> Result<Formats, DatasetError> {
     Ok(formats)
 }
 
-/// Reads seeds written `A..B` (B excluded, B > A).
+/// Reads seeds written `A..B` (B excluded, B > A), as `dataset --seeds` and `eval --seeds`
+/// take them.
 pub fn parse_seeds(text: &str) -> Result<Range<u64>, DatasetError> {
-    let bad = |reason: &str| DatasetError::invalid("--seeds", text, reason.to_owned());
-    let (a, b) = text
-        .trim()
-        .split_once("..")
-        .ok_or_else(|| bad("expected A..B (B excluded)"))?;
-    let a: u64 = a
-        .trim()
-        .parse()
-        .map_err(|_| bad("A is not a whole number"))?;
-    let b: u64 = b
-        .trim()
-        .parse()
-        .map_err(|_| bad("B is not a whole number"))?;
+    let (a, b) = parse_pair("--seeds", text, "..", ("A..B (B excluded)", "A", "B"))?;
     if b <= a {
-        return Err(bad("is empty (B is excluded, so B must be greater than A)"));
+        return Err(DatasetError::invalid(
+            "--seeds",
+            text,
+            "is empty (B is excluded, so B must be greater than A)".into(),
+        ));
     }
     Ok(a..b)
 }

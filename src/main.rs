@@ -101,8 +101,8 @@ enum Command {
         #[arg(required = true)]
         scenarios: Vec<PathBuf>,
         /// Seeds as A..B (B excluded); the scenarios' own seeds when omitted.
-        #[arg(long)]
-        seeds: Option<String>,
+        #[arg(long, value_parser = parse_seed_range)]
+        seeds: Option<std::ops::Range<u64>>,
         /// Output directory.
         #[arg(long)]
         out: PathBuf,
@@ -192,7 +192,7 @@ enum Command {
         #[arg(long, value_enum, requires = "seeds", conflicts_with = "scenarios")]
         generator: Option<GeneratorKind>,
         /// Seeds as A..B (B excluded), with --generator.
-        #[arg(long, value_parser = parse_dataset_seeds)]
+        #[arg(long, value_parser = parse_seed_range)]
         seeds: Option<std::ops::Range<u64>>,
         /// Blocks as WxH (1 to 30 each), with --generator.
         #[arg(long, default_value = "4x4", value_parser = parse_blocks)]
@@ -379,7 +379,7 @@ fn dispatch(command: Command) -> Result<(), Failure> {
             set,
         } => Ok(eval_cmd(
             &scenarios,
-            seeds.as_deref(),
+            seeds,
             &out,
             duration,
             config.as_deref(),
@@ -651,7 +651,7 @@ enum GeneratorKind {
     City,
 }
 
-fn parse_dataset_seeds(s: &str) -> Result<std::ops::Range<u64>, String> {
+fn parse_seed_range(s: &str) -> Result<std::ops::Range<u64>, String> {
     urbanscan::dataset::parse_seeds(s).map_err(|e| e.to_string())
 }
 fn parse_dataset_shard(s: &str) -> Result<(usize, usize), String> {
@@ -1062,33 +1062,14 @@ fn test_cmd(
     }
 }
 
-fn parse_seeds(s: &str) -> Result<std::ops::Range<u64>> {
-    let (a, b) = s
-        .split_once("..")
-        .with_context(|| format!("--seeds: expected A..B (B excluded), got {s:?}"))?;
-    let a: u64 = a
-        .trim()
-        .parse()
-        .with_context(|| format!("--seeds: bad start {a:?}"))?;
-    let b: u64 = b
-        .trim()
-        .parse()
-        .with_context(|| format!("--seeds: bad end {b:?}"))?;
-    if b <= a {
-        bail!("--seeds: {s:?} is empty (B is excluded, so B must be greater than A)");
-    }
-    Ok(a..b)
-}
-
 fn eval_cmd(
     scenarios: &[PathBuf],
-    seeds: Option<&str>,
+    seeds: Option<std::ops::Range<u64>>,
     out: &Path,
     duration: Option<f64>,
     config: Option<&Path>,
     overrides: &BTreeMap<String, f64>,
 ) -> Result<()> {
-    let seeds = seeds.map(parse_seeds).transpose()?;
     let mut list = Vec::new();
     for p in scenarios {
         list.push(load_scenario(Some(p), overrides)?.0);

@@ -31,6 +31,21 @@ fn small(out: &Path) -> DatasetOptions {
     o
 }
 
+/// One small city (seed 7, 2x2 blocks, light traffic, 5 s) as an MCAP bag only.
+fn one_city_bag(out: &Path) -> DatasetOptions {
+    let mut options = small(out);
+    options.source = Source::Generator {
+        seeds: 7..8,
+        blocks: (2, 2),
+        traffic: sim::generate::Traffic::Light,
+    };
+    options.formats = Formats {
+        parquet: false,
+        mcap: true,
+    };
+    options
+}
+
 fn build(options: &DatasetOptions) -> DatasetSummary {
     build_dataset(options, &|_, _| {}).expect("the dataset builds")
 }
@@ -251,16 +266,7 @@ fn mcap_decoded_by_mcap_ros2_matches_the_parquet_rows() {
 fn the_detector_reads_the_mcap_scans_and_names_missing_topics() {
     let d = scratch("dataset_detector_mcap");
     let out = d.join("ds");
-    let mut options = small(&out);
-    options.source = Source::Generator {
-        seeds: 7..8,
-        blocks: (2, 2),
-        traffic: sim::generate::Traffic::Light,
-    };
-    options.formats = Formats {
-        parquet: false,
-        mcap: true,
-    };
+    let options = one_city_bag(&out);
     build(&options);
     let path = out.join(dataset::mcap_name(0));
     let scans: Vec<detector::io::RecordedScan> = detector::io::open_recording(&path, None)
@@ -607,16 +613,7 @@ fn a_killed_cli_run_resumes_to_the_files_of_an_uninterrupted_run() {
 fn detect_reads_an_mcap_bag_from_the_command_line() {
     let d = scratch("dataset_detect_cli");
     let out = d.join("ds");
-    let mut options = small(&out);
-    options.source = Source::Generator {
-        seeds: 7..8,
-        blocks: (2, 2),
-        traffic: sim::generate::Traffic::Light,
-    };
-    options.formats = Formats {
-        parquet: false,
-        mcap: true,
-    };
+    let options = one_city_bag(&out);
     let summary = build(&options);
     let bag = out.join(dataset::mcap_name(0));
     for (k, topic) in [None, Some("/scan")].into_iter().enumerate() {
