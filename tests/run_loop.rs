@@ -128,3 +128,43 @@ fn refuses_to_replace_a_directory_that_is_not_ours() {
     assert!(out.join("thesis.tex").is_file());
     assert!(String::from_utf8_lossy(&o.stderr).contains("refusing"));
 }
+
+/// `urbanscan eval --seeds A..B`: one row per scenario over exactly the seeds A … B−1 (B
+/// excluded); an empty or malformed range exits 2 and writes nothing.
+#[test]
+fn eval_scores_the_seed_range_and_refuses_an_empty_one() {
+    let d = scratch("eval_seeds");
+    let street = data("small-street.ron");
+    let out = d.join("ok");
+    let o = run(&[
+        "eval",
+        street.to_str().unwrap(),
+        "--seeds",
+        "3..5",
+        "--duration",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("eval.json")).unwrap()).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 1);
+    assert_eq!(rows[0]["seeds"], serde_json::json!([3, 4]));
+    for bad in ["5..5", "5..3", "a..4", "3-5"] {
+        let out = d.join(format!("bad-{bad}"));
+        let o = run(&[
+            "eval",
+            street.to_str().unwrap(),
+            "--seeds",
+            bad,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {stderr}");
+        assert!(stderr.contains(&format!("{bad:?}")), "{bad}: {stderr}");
+        assert!(!out.exists(), "{bad}");
+    }
+}
