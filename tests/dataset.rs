@@ -668,3 +668,81 @@ fn detect_reads_an_mcap_bag_from_the_command_line() {
     );
     assert!(!missing.exists());
 }
+
+/// Bags urbanscan did not write: `mcap-ros2-support` writes LaserScan messages (the
+/// definition as ROS 2 ships it) on `/front/scan`, interleaved with `std_msgs/String` on
+/// `/chatter`, zstd-compressed and uncompressed (`tests/python/write_mcap.py`). The reader
+/// gives back every scan with its values bit for bit — NaN, +inf and −inf ranges included —
+/// and without a topic names the two the bag has; `urbanscan detect` runs on it.
+#[test]
+fn bags_written_by_mcap_ros2_are_read_back_exactly() {
+    let d = scratch("dataset_foreign_bags");
+    for compression in ["zstd", "none"] {
+        let bag = d.join(format!("{compression}.mcap"));
+        let written: serde_json::Value = serde_json::from_str(&python_script(
+            "write_mcap.py",
+            &[&bag, Path::new(compression)],
+        ))
+        .unwrap();
+        let topic = written["topic"].as_str().unwrap();
+        let expected = written["scans"].as_array().unwrap();
+        let scans: Vec<detector::io::RecordedScan> =
+            detector::io::open_recording(&bag, Some(topic))
+                .unwrap()
+                .collect::<Result<_, _>>()
+                .unwrap();
+        assert_eq!(scans.len(), expected.len(), "{compression}");
+        for (i, (got, want)) in scans.iter().zip(expected).enumerate() {
+            let s = &got.scan;
+            let stamp = want["stamp_sec"].as_f64().unwrap()
+                + want["stamp_nanosec"].as_f64().unwrap() * 1e-9;
+            assert!(
+                (s.stamp - stamp).abs() < 1e-6,
+                "{compression} {i}: {}",
+                s.stamp
+            );
+            for (name, value) in [
+                ("angle_min", s.angle_min),
+                ("angle_increment", s.angle_increment),
+                ("time_increment", s.time_increment),
+                ("range_min", s.range_min),
+                ("range_max", s.range_max),
+            ] {
+                assert_eq!(
+                    value,
+                    want[name].as_f64().unwrap(),
+                    "{compression} {i} {name}"
+                );
+            }
+            let ranges = want["ranges"].as_array().unwrap();
+            assert_eq!(s.ranges.len(), ranges.len());
+            for (k, (r, w)) in s.ranges.iter().zip(ranges).enumerate() {
+                let ok = match w.as_str() {
+                    Some("nan") => r.is_nan(),
+                    Some("inf") => *r == f32::INFINITY,
+                    Some("-inf") => *r == f32::NEG_INFINITY,
+                    _ => f64::from(*r) == w.as_f64().unwrap(),
+                };
+                assert!(ok, "{compression} scan {i} beam {k}: {r} vs {w}");
+            }
+            assert!(s.odometry.is_none() && got.reference_pose.is_none());
+        }
+        let e = detector::io::open_recording(&bag, None)
+            .err()
+            .expect("the bag has no /scan")
+            .to_string();
+        assert!(e.contains("/front/scan") && e.contains("/chatter"), "{e}");
+    }
+    let out = d.join("detections");
+    let o = urbanscan()
+        .args(["detect", "--input"])
+        .arg(d.join("zstd.mcap"))
+        .arg("--out")
+        .arg(&out)
+        .args(["--topic", "/front/scan"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let lines = std::fs::read_to_string(out.join("detections.jsonl")).unwrap();
+    assert_eq!(lines.lines().count(), 6);
+}
