@@ -295,6 +295,16 @@ fn the_detector_reads_the_mcap_scans_and_names_missing_topics() {
         assert_eq!(r.scan.ranges, f.scan.ranges);
         assert_eq!(r.scan.time_increment, f64::from(f.scan.time_increment));
         assert_eq!(r.scan.angle_min, f64::from(f.scan.angle_min));
+        // Odometry from /tf (map → base_link) and /tf_static (base_link → laser): the
+        // sensor's true pose at the first beam.
+        let odometry = r.scan.odometry.expect("odometry from /tf");
+        let truth = f.truth.world_from_sensor_first;
+        assert!(
+            (odometry.x - truth.x).abs() < 1e-9
+                && (odometry.y - truth.y).abs() < 1e-9
+                && detector::scan::wrap_angle(odometry.theta - truth.yaw).abs() < 1e-9,
+            "{odometry:?} vs {truth:?}"
+        );
     }
     assert!(
         scenario_manifest(&out, 0).shards.is_empty(),
@@ -671,9 +681,11 @@ fn detect_reads_an_mcap_bag_from_the_command_line() {
 
 /// Bags urbanscan did not write: `mcap-ros2-support` writes LaserScan messages (the
 /// definition as ROS 2 ships it) on `/front/scan`, interleaved with `std_msgs/String` on
-/// `/chatter`, zstd-compressed and uncompressed (`tests/python/write_mcap.py`). The reader
-/// gives back every scan with its values bit for bit — NaN, +inf and −inf ranges included —
-/// and without a topic names the two the bag has; `urbanscan detect` runs on it.
+/// `/chatter` and transforms on `/tf` and `/tf_static`, zstd-compressed and uncompressed
+/// (`tests/python/write_mcap.py`). The reader gives back every scan with its values bit for
+/// bit — NaN, +inf and −inf ranges included — and the sensor's odometry from the transforms
+/// (none before the first `/tf`), and without a topic names the topics the bag has;
+/// `urbanscan detect --prior odometry` runs on it.
 #[test]
 fn bags_written_by_mcap_ros2_are_read_back_exactly() {
     let d = scratch("dataset_foreign_bags");
@@ -725,13 +737,29 @@ fn bags_written_by_mcap_ros2_are_read_back_exactly() {
                 };
                 assert!(ok, "{compression} scan {i} beam {k}: {r} vs {w}");
             }
-            assert!(s.odometry.is_none() && got.reference_pose.is_none());
+            assert!(got.reference_pose.is_none());
+            match (s.odometry, want["odometry"].as_array()) {
+                (None, None) => {}
+                (Some(o), Some(w)) => {
+                    let w: Vec<f64> = w.iter().map(|v| v.as_f64().unwrap()).collect();
+                    assert!(
+                        (o.x - w[0]).abs() < 1e-12
+                            && (o.y - w[1]).abs() < 1e-12
+                            && (o.theta - w[2]).abs() < 1e-12,
+                        "{compression} scan {i}: odometry {o:?} vs {w:?}"
+                    );
+                }
+                (o, w) => panic!("{compression} scan {i}: odometry {o:?} vs {w:?}"),
+            }
         }
         let e = detector::io::open_recording(&bag, None)
             .err()
             .expect("the bag has no /scan")
             .to_string();
-        assert!(e.contains("/front/scan") && e.contains("/chatter"), "{e}");
+        assert!(
+            e.contains("/front/scan") && e.contains("/chatter") && e.contains("/tf"),
+            "{e}"
+        );
     }
     let out = d.join("detections");
     let o = urbanscan()
@@ -739,7 +767,7 @@ fn bags_written_by_mcap_ros2_are_read_back_exactly() {
         .arg(d.join("zstd.mcap"))
         .arg("--out")
         .arg(&out)
-        .args(["--topic", "/front/scan"])
+        .args(["--topic", "/front/scan", "--prior", "odometry"])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

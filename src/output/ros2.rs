@@ -7,8 +7,8 @@ use detector::io::cdr::CdrWriter;
 use detector::io::ros2::{HEADER_DEFINITIONS, LaserScanMsg, Time, write_header};
 use sim::{ObjectTruth, Pose2};
 
-/// The ROS 2 type name of a transform list.
-pub const TF_TYPE: &str = "tf2_msgs/msg/TFMessage";
+/// The ROS 2 type name of a transform list (the detector's reader takes the same).
+pub use detector::io::tf::TF_TYPE;
 /// The ROS 2 type name of urbanscan's ground-truth object list.
 pub const OBJECTS_TYPE: &str = "urbanscan_msgs/msg/ObjectArray";
 

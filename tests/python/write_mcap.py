@@ -1,6 +1,7 @@
 """Independent writer of ROS 2 bags: `mcap-ros2-support` writes `sensor_msgs/msg/LaserScan`
 messages (the message definition as ROS 2 ships it, with its dependencies), interleaved with
-messages of another topic, so that urbanscan's MCAP reader is checked against bags it did
+messages of another topic and with transforms (`/tf_static` base_link → front_laser, `/tf`
+odom → base_link from the second scan on), so that urbanscan's MCAP reader is checked against bags it did
 not write.
 
 Usage: python write_mcap.py OUT.mcap COMPRESSION  (COMPRESSION: zstd or none; chunked, as
@@ -39,6 +40,51 @@ uint32 nanosec
 
 STRING = "string data\n"
 
+TF_MESSAGE = """\
+geometry_msgs/TransformStamped[] transforms
+================================================================================
+MSG: geometry_msgs/TransformStamped
+std_msgs/Header header
+string child_frame_id
+Transform transform
+================================================================================
+MSG: geometry_msgs/Transform
+Vector3 translation
+Quaternion rotation
+================================================================================
+MSG: geometry_msgs/Vector3
+float64 x
+float64 y
+float64 z
+================================================================================
+MSG: geometry_msgs/Quaternion
+float64 x 0
+float64 y 0
+float64 z 0
+float64 w 1
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+"""
+
+MOUNT = (1.2, 0.0, 0.4)  # base_link -> front_laser: 1.2 m forward, 0.4 m up, no rotation
+
+
+def transform(sec, nanosec, parent, child, x, y, z, yaw):
+    return {
+        "header": {"stamp": {"sec": sec, "nanosec": nanosec}, "frame_id": parent},
+        "child_frame_id": child,
+        "transform": {
+            "translation": {"x": x, "y": y, "z": z},
+            "rotation": {"x": 0.0, "y": 0.0, "z": math.sin(yaw / 2), "w": math.cos(yaw / 2)},
+        },
+    }
+
 
 def f32(x):
     """The value as a float32 holds it (what the reader must give back)."""
@@ -53,6 +99,9 @@ def main():
         writer = Writer(f, compression=compression, chunk_size=4096)
         scan = writer.register_msgdef("sensor_msgs/msg/LaserScan", LASER_SCAN)
         text = writer.register_msgdef("std_msgs/msg/String", STRING)
+        tf = writer.register_msgdef("tf2_msgs/msg/TFMessage", TF_MESSAGE)
+        static = {"transforms": [transform(1_700_000_000, 0, "base_link", "front_laser", *MOUNT, 0.0)]}
+        writer.write_message("/tf_static", tf, static, log_time=1_700_000_000_000_000_000)
         beams = 181
         for i in range(6):
             sec, nanosec = 1_700_000_000 + i // 4, (i % 4) * 250_000_000 + 17
@@ -79,6 +128,17 @@ def main():
                 "intensities": [float(k % 7) for k in range(beams)],
             }
             t = sec * 1_000_000_000 + nanosec
+            # Odometry from the second scan on: odom -> base_link, then the scan.
+            odometry = None
+            if i > 0:
+                bx, by, byaw = 0.5 * i, 0.1 * i, 0.05 * i
+                moved = {"transforms": [transform(sec, nanosec, "odom", "base_link", bx, by, 0.0, byaw)]}
+                writer.write_message("/tf", tf, moved, log_time=t, publish_time=t)
+                odometry = [
+                    bx + math.cos(byaw) * MOUNT[0] - math.sin(byaw) * MOUNT[1],
+                    by + math.sin(byaw) * MOUNT[0] + math.cos(byaw) * MOUNT[1],
+                    byaw,
+                ]
             writer.write_message("/front/scan", scan, msg, log_time=t, publish_time=t)
             writer.write_message("/chatter", text, {"data": f"scan {i}"}, log_time=t, publish_time=t)
             written.append(
@@ -90,6 +150,7 @@ def main():
                     "time_increment": f32(1.0 / 75 / 360),
                     "range_min": f32(0.1),
                     "range_max": f32(80.0),
+                    "odometry": odometry,
                     "ranges": [
                         r if math.isfinite(r) else ("nan" if math.isnan(r) else ("inf" if r > 0 else "-inf"))
                         for r in ranges

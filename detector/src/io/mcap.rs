@@ -5,8 +5,10 @@
 //! so a recording of any length takes little memory. Other topics are skipped. Opening
 //! fails when the file's summary lists no channel on the topic, naming the topics it has;
 //! a file without a summary (a recording cut short) is read anyway and the same error
-//! comes at its end when no message was on the topic. Scans carry no odometry or
-//! reference pose.
+//! comes at its end when no message was on the topic. Transforms on `/tf` and `/tf_static`
+//! (`tf2_msgs/msg/TFMessage`) give each scan its odometry: the pose of the scan's frame in
+//! the root of the transform tree ([`super::tf`]), a prior for `--prior odometry`. Scans
+//! carry no reference pose.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::fs::File;
@@ -18,6 +20,7 @@ use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader};
 use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader};
 
 use super::ros2::{LASER_SCAN_TYPE, LaserScanMsg};
+use super::tf::{TF_TYPE, TfTree, decode_tf};
 use super::{ReadError, RecordedScan};
 use crate::scan::Scan;
 
@@ -39,6 +42,10 @@ pub struct McapScanReader {
     topics: BTreeSet<String>,
     /// Channels on the topic.
     wanted: BTreeSet<u16>,
+    /// Channels of transforms (`/tf`: dynamic, `/tf_static`: not).
+    tf_channels: BTreeMap<u16, bool>,
+    /// The transforms read so far.
+    tf: TfTree,
     /// Messages on the topic read so far.
     messages: u64,
     done: bool,
@@ -50,7 +57,7 @@ enum Step {
     Read(usize),
     Schema(u16, String),
     Channel(mcap::records::Channel),
-    Message(Vec<u8>),
+    Message(u16, Vec<u8>),
     Other,
 }
 
@@ -91,6 +98,8 @@ pub fn open_mcap(path: impl AsRef<Path>, topic: &str) -> Result<McapScanReader, 
         schemas: BTreeMap::new(),
         topics: BTreeSet::new(),
         wanted: BTreeSet::new(),
+        tf_channels: BTreeMap::new(),
+        tf: TfTree::default(),
         messages: 0,
         done: false,
     })
@@ -168,9 +177,10 @@ impl McapScanReader {
                 Ok(Record::Schema { header, .. }) => Step::Schema(header.id, header.name),
                 Ok(Record::Channel(channel)) => Step::Channel(channel),
                 Ok(Record::Message { header, data })
-                    if self.wanted.contains(&header.channel_id) =>
+                    if self.wanted.contains(&header.channel_id)
+                        || self.tf_channels.contains_key(&header.channel_id) =>
                 {
-                    Step::Message(data.into_owned())
+                    Step::Message(header.channel_id, data.into_owned())
                 }
                 Ok(_) => Step::Other,
                 Err(e) => {
@@ -202,7 +212,7 @@ impl McapScanReader {
                 range_min: f64::from(msg.range_min),
                 range_max: f64::from(msg.range_max),
                 ranges: msg.ranges,
-                odometry: None,
+                odometry: self.tf.root_from(&msg.frame_id, msg.stamp.as_secs()),
             },
             reference_pose: None,
         })
@@ -251,10 +261,21 @@ impl Iterator for McapScanReader {
                 }
                 Step::Channel(channel) => {
                     self.topics.insert(channel.topic.clone());
+                    let schema = self.schemas.get(&channel.schema_id).cloned();
                     if channel.topic != self.topic {
+                        let dynamic = match channel.topic.as_str() {
+                            "/tf" => Some(true),
+                            "/tf_static" => Some(false),
+                            _ => None,
+                        };
+                        if let Some(dynamic) = dynamic
+                            && schema.as_deref() == Some(TF_TYPE)
+                            && channel.message_encoding == "cdr"
+                        {
+                            self.tf_channels.insert(channel.id, dynamic);
+                        }
                         continue;
                     }
-                    let schema = self.schemas.get(&channel.schema_id).cloned();
                     let fits = schema.as_deref() == Some(LASER_SCAN_TYPE)
                         && channel.message_encoding == "cdr";
                     if !fits {
@@ -268,7 +289,20 @@ impl Iterator for McapScanReader {
                     }
                     self.wanted.insert(channel.id);
                 }
-                Step::Message(data) => {
+                Step::Message(channel, data) => {
+                    if let Some(&dynamic) = self.tf_channels.get(&channel) {
+                        match decode_tf(&data) {
+                            Ok(transforms) => self.tf.insert(transforms, dynamic),
+                            Err(e) => {
+                                self.done = true;
+                                return Some(Err(self.error(format!(
+                                    "a message on {}: cannot decode {TF_TYPE}: {e}",
+                                    if dynamic { "/tf" } else { "/tf_static" }
+                                ))));
+                            }
+                        }
+                        continue;
+                    }
                     let scan = self.message(&data);
                     if scan.is_err() {
                         self.done = true;

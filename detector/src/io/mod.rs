@@ -19,6 +19,7 @@ pub mod detections;
 pub mod jsonl;
 pub mod mcap;
 pub mod ros2;
+pub mod tf;
 
 pub use self::mcap::{DEFAULT_TOPIC, McapScanReader, open_mcap};
 
