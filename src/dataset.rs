@@ -197,6 +197,9 @@ pub struct DatasetOptions {
     pub split: Split,
     /// Simulated duration of every scenario, seconds (replaces the scenarios' own).
     pub duration: Option<f64>,
+    /// Scenario parameters (`--set KEY=VALUE`, `$name` in the files), for every scenario
+    /// file; not with the generator (generated cities declare none).
+    pub params: BTreeMap<String, f64>,
 }
 
 impl DatasetOptions {
@@ -211,6 +214,7 @@ impl DatasetOptions {
             formats: Formats::default(),
             split: Split::default(),
             duration: None,
+            params: BTreeMap::new(),
         }
     }
 
@@ -250,6 +254,13 @@ impl DatasetOptions {
         }
         match &self.source {
             Source::Generator { seeds, blocks, .. } => {
+                if let Some((key, value)) = self.params.iter().next() {
+                    return Err(DatasetError::invalid(
+                        "--set",
+                        &format!("{key}={value}"),
+                        "sets a scenario parameter, and generated cities declare none (use --scenarios)".into(),
+                    ));
+                }
                 if seeds.is_empty() {
                     return Err(DatasetError::invalid(
                         "--seeds",
@@ -520,6 +531,9 @@ pub struct ScenarioSpec {
     pub source: ScenarioSource,
     /// Duration override, seconds.
     pub duration: Option<f64>,
+    /// Scenario parameters set (`--set`; absent when none).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub params: BTreeMap<String, f64>,
     /// Most frames per shard.
     pub frames_per_shard: usize,
     /// Files written.
@@ -740,6 +754,8 @@ struct DatasetManifest {
     classes: BTreeMap<u8, &'static str>,
     source: SourceFacts,
     duration: Option<f64>,
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    params: BTreeMap<String, f64>,
     frames_per_shard: usize,
     formats: Formats,
     split: Split,
@@ -921,6 +937,7 @@ fn spec_for(options: &DatasetOptions, source: ScenarioSource) -> ScenarioSpec {
     ScenarioSpec {
         source,
         duration: options.duration,
+        params: options.params.clone(),
         frames_per_shard: options.frames_per_shard,
         formats: options.formats,
         split: options.split,
@@ -975,8 +992,7 @@ fn plan(options: &DatasetOptions, index: usize, load: bool) -> Result<Planned, D
                 DatasetError::invalid("--scenarios", &index.to_string(), "no such scenario".into())
             })?;
             let (key, sha, loaded) = if load {
-                let (scenario, text) =
-                    crate::defaults::load_scenario(Some(path), &BTreeMap::new())?;
+                let (scenario, text) = crate::defaults::load_scenario(Some(path), &options.params)?;
                 let key = format!("{}#{}", scenario.name, scenario.seed);
                 (key, sha256_hex(text.as_bytes()), Some((scenario, text)))
             } else {
@@ -1112,7 +1128,7 @@ fn build_scenario(
                 (scenario, text)
             }
             ScenarioSource::File { path, .. } => {
-                crate::defaults::load_scenario(Some(Path::new(path)), &BTreeMap::new())?
+                crate::defaults::load_scenario(Some(Path::new(path)), &options.params)?
             }
         },
     };
@@ -1241,7 +1257,6 @@ pub fn build_dataset(
     let start = Instant::now();
     options.validate()?;
     let out = &options.out;
-    prepare_dir(out)?;
     let dir = Dir {
         path: out.clone(),
         abort_after: std::env::var(ABORT_AFTER_FILES_ENV)
@@ -1257,6 +1272,8 @@ pub fn build_dataset(
         .iter()
         .map(|&i| plan(options, i, true))
         .collect::<Result<_, _>>()?;
+    // Only then the directory: bad input leaves none behind.
+    prepare_dir(out)?;
 
     let mut by_scenario: BTreeMap<usize, Vec<String>> = BTreeMap::new();
     for name in list_dir(out)? {
@@ -1533,6 +1550,7 @@ fn dataset_manifest(
         classes: class_map(),
         source,
         duration: options.duration,
+        params: options.params.clone(),
         frames_per_shard: options.frames_per_shard,
         formats: options.formats,
         split: options.split,
@@ -1598,6 +1616,9 @@ pub fn command_line(options: &DatasetOptions) -> String {
     );
     if let Some(d) = options.duration {
         let _ = write!(c, " --duration {d}");
+    }
+    for (key, value) in &options.params {
+        let _ = write!(c, " --set {key}={value}");
     }
     c
 }

@@ -221,6 +221,9 @@ enum Command {
         /// Simulated duration of every scenario, seconds (overrides the scenarios').
         #[arg(long)]
         duration: Option<f64>,
+        /// Set a parameter of the scenario files (`$name` in them): KEY=VALUE, repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
     },
     /// Write a procedurally generated city as a scenario file: a street grid with
     /// buildings, furniture, parked cars, traffic lights, traffic and an ego route. Same
@@ -316,10 +319,25 @@ fn main() -> ExitCode {
             ExitCode::from(1)
         }
         Err(Failure::Error(e)) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_text(&e));
             ExitCode::from(2)
         }
     }
+}
+
+/// The error and its causes, `: `-separated, each cause once: most library errors already
+/// name their cause in their message (`{path}: {source}`), and repeating it would only
+/// make the line longer.
+fn error_text(e: &anyhow::Error) -> String {
+    let mut text = e.to_string();
+    for cause in e.chain().skip(1) {
+        let cause = cause.to_string();
+        if !text.contains(&cause) {
+            text.push_str(": ");
+            text.push_str(&cause);
+        }
+    }
+    text
 }
 
 fn dispatch(command: Command) -> Result<(), Failure> {
@@ -412,6 +430,7 @@ fn dispatch(command: Command) -> Result<(), Failure> {
             formats,
             split,
             duration,
+            set,
         } => {
             let source = match (generator, seeds) {
                 (Some(GeneratorKind::City), Some(seeds)) => urbanscan::dataset::Source::Generator {
@@ -432,6 +451,7 @@ fn dispatch(command: Command) -> Result<(), Failure> {
                 formats,
                 split,
                 duration,
+                params: overrides(&set)?,
             };
             Ok(dataset_cmd(&options)?)
         }
@@ -723,7 +743,7 @@ fn check(files: &[PathBuf], overrides: &BTreeMap<String, f64>) -> Result<(), Fai
             Ok(_) => println!("{}: ok", f.display()),
             Err(e) => {
                 bad += 1;
-                eprintln!("{e:#}");
+                eprintln!("{}", error_text(&e));
             }
         }
     }
@@ -1003,7 +1023,7 @@ fn test_cmd(
         {
             Ok(t) => t,
             Err(e) => {
-                errors.push(format!("{e:#}"));
+                errors.push(error_text(&e));
                 continue;
             }
         };

@@ -774,3 +774,67 @@ fn bags_written_by_mcap_ros2_are_read_back_exactly() {
     let lines = std::fs::read_to_string(out.join("detections.jsonl")).unwrap();
     assert_eq!(lines.lines().count(), 6);
 }
+
+/// `--set` reaches the scenario files' parameters: recorded in the spec, the card's command
+/// and `manifest.json`; a rerun with the same values keeps the scenario, other values
+/// rebuild it with other scans; an undeclared parameter and `--set` with the generator are
+/// refused before anything is written.
+#[test]
+fn scenario_parameters_are_set_recorded_and_decide_the_files() {
+    let d = scratch("dataset_params");
+    let out = d.join("ds");
+    let template = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/speed-sweep.ron");
+    let options = |speed: f64| {
+        let mut o = DatasetOptions::new(Source::Scenarios(vec![template.clone()]), &out);
+        o.duration = Some(2.0);
+        o.params = BTreeMap::from([("ego.speed".to_owned(), speed)]);
+        o
+    };
+    let first = build(&options(5.0));
+    assert_eq!((first.built, first.skipped), (1, 0));
+    let m = scenario_manifest(&out, 0);
+    assert_eq!(m.spec.params.get("ego.speed"), Some(&5.0));
+    let scans_at_5 = std::fs::read(out.join(dataset::scans_name(0, 0))).unwrap();
+    assert_eq!(manifest(&out)["params"]["ego.speed"], 5.0);
+    let card = std::fs::read_to_string(out.join("README.md")).unwrap();
+    assert!(card.contains("--set ego.speed=5"), "{card}");
+
+    let again = build(&options(5.0));
+    assert_eq!((again.built, again.skipped), (0, 1), "same values: kept");
+    let faster = build(&options(10.0));
+    assert_eq!(
+        (faster.built, faster.skipped),
+        (1, 0),
+        "other values: rebuilt"
+    );
+    let scans_at_10 = std::fs::read(out.join(dataset::scans_name(0, 0))).unwrap();
+    assert_ne!(
+        scans_at_5, scans_at_10,
+        "the ego drives faster: other scans"
+    );
+    assert_eq!(
+        scenario_manifest(&out, 0).spec.params.get("ego.speed"),
+        Some(&10.0)
+    );
+
+    let fresh = d.join("refused");
+    let mut unknown = options(5.0);
+    unknown.out = fresh.clone();
+    unknown.params = BTreeMap::from([("ego.sped".to_owned(), 5.0)]);
+    let e = build_dataset(&unknown, &|_, _| {}).unwrap_err().to_string();
+    assert!(e.contains("ego.sped") && e.contains("ego.speed"), "{e}");
+    let mut generated = small(&fresh);
+    generated.params = BTreeMap::from([("ego.speed".to_owned(), 5.0)]);
+    let e = build_dataset(&generated, &|_, _| {}).unwrap_err();
+    assert!(
+        matches!(
+            &e,
+            DatasetError::Invalid {
+                option: "--set",
+                ..
+            }
+        ),
+        "{e}"
+    );
+    assert!(!fresh.exists(), "nothing written, not even the directory");
+}
