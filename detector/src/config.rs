@@ -33,7 +33,9 @@ use crate::gate;
 /// The paper's working point "Md = 0.75", read as the NIS threshold of eq. 3.
 pub const PAPER_NIS_THRESHOLD: f64 = 0.75;
 
-/// Every setting of the detector. Loadable from RON; any subset may be given.
+/// Every setting of the detector. Loadable from RON; any subset may be given (the rest
+/// takes [`DetectorConfig::default`]'s values). [`DetectorConfig::paper`] is the paper's
+/// pipeline as the project first built it, kept as a preset.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DetectorConfig {
@@ -53,6 +55,84 @@ pub struct DetectorConfig {
     pub integration: IntegrationConfig,
     /// Probabilistic occlusion checking (Section III-D, eq. 4–6).
     pub occlusion: OcclusionConfig,
+}
+
+/// The named detector presets ([`DetectorConfig::preset`]).
+pub const PRESETS: [&str; 2] = ["default", "paper"];
+
+impl DetectorConfig {
+    /// The paper's pipeline (Katz, Nieto, Nebot 2008) exactly as the project first built
+    /// it: fixed 0.3 m Euclidean clustering, mutual nearest-neighbour association of
+    /// cluster centroids, the NIS gate at "Md = 0.75" and the deterministic 0.3 m baseline,
+    /// m = p = 4 scan integration, occlusion checking, point-to-line ICP from a
+    /// constant-velocity guess. Every value is spelt out here, so that changes of the
+    /// defaults never change this preset: it reproduces the Table I of the first release
+    /// to the digit.
+    pub fn paper() -> DetectorConfig {
+        DetectorConfig {
+            segmentation: SegmentationConfig {
+                distance_threshold: 0.3,
+            },
+            registration: RegistrationConfig {
+                method: IcpMethod::PointToLine,
+                initial_guess: InitialGuess::ConstantVelocity,
+                max_iterations: 50,
+                translation_epsilon: 1e-4,
+                rotation_epsilon: 1e-4,
+                max_correspondence_distance: 1.0,
+                min_correspondence_distance: 0.1,
+                outlier_median_factor: 3.0,
+                min_correspondences: 6,
+                normal_neighbours: 2,
+                normal_max_distance: 0.5,
+                coarse_search: CoarseSearchConfig {
+                    enabled: false,
+                    rotation_range: 40f64.to_radians(),
+                    rotation_step: 1.5f64.to_radians(),
+                    translation_range: 1.5,
+                    translation_step: 0.1,
+                    max_points: 90,
+                },
+            },
+            noise: NoiseConfig {
+                range_sigma: 0.01,
+                bearing_sigma: 0.0005,
+            },
+            association: AssociationConfig {
+                max_distance: 2.0,
+                min_points: 3,
+            },
+            gating: GatingConfig {
+                certainty: gate::certainty_of_nis_threshold(PAPER_NIS_THRESHOLD),
+                nis_threshold: None,
+                covariance_floor: 1e-6,
+            },
+            deterministic: DeterministicConfig { threshold: 0.3 },
+            integration: IntegrationConfig {
+                buffer_size: 4,
+                separation: 4,
+            },
+            occlusion: OcclusionConfig {
+                enabled: true,
+                target_samples: 32,
+                occluder_samples: 32,
+                min_shadow_half_angle: 1f64.to_radians(),
+                range_margin: 0.3,
+                threshold: 0.5,
+                seed: 0,
+            },
+        }
+    }
+
+    /// A named preset: `"default"` ([`DetectorConfig::default`]) or `"paper"`
+    /// ([`DetectorConfig::paper`]); `None` for any other name (see [`PRESETS`]).
+    pub fn preset(name: &str) -> Option<DetectorConfig> {
+        match name {
+            "default" => Some(DetectorConfig::default()),
+            "paper" => Some(DetectorConfig::paper()),
+            _ => None,
+        }
+    }
 }
 
 /// Euclidean clustering settings (Section II-A).
