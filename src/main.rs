@@ -64,7 +64,7 @@ enum Command {
         /// Simulated duration, seconds (overrides the scenario's).
         #[arg(long)]
         duration: Option<f64>,
-        /// Detector configuration (RON; any subset of the settings).
+        /// Detector configuration: a RON file (any subset of the settings), or a preset: `paper` (the paper's pipeline) or `default`.
         #[arg(long)]
         config: Option<PathBuf>,
         /// Set a scenario parameter (`$name` in the file): KEY=VALUE, repeatable.
@@ -88,7 +88,7 @@ enum Command {
         /// Simulated duration, seconds (overrides the scenarios').
         #[arg(long)]
         duration: Option<f64>,
-        /// Detector configuration (RON).
+        /// Detector configuration: a RON file, or a preset: `paper` (the paper's pipeline) or `default`.
         #[arg(long)]
         config: Option<PathBuf>,
         /// Set a parameter in every scenario that declares it: KEY=VALUE, repeatable.
@@ -109,7 +109,7 @@ enum Command {
         /// Simulated duration, seconds (overrides the scenarios').
         #[arg(long)]
         duration: Option<f64>,
-        /// Detector configuration (RON).
+        /// Detector configuration: a RON file, or a preset: `paper` (the paper's pipeline) or `default`.
         #[arg(long)]
         config: Option<PathBuf>,
         /// Set a scenario parameter (`$name` in the file): KEY=VALUE, repeatable.
@@ -126,7 +126,7 @@ enum Command {
         /// Output directory.
         #[arg(long)]
         out: PathBuf,
-        /// Detector configuration (RON).
+        /// Detector configuration: a RON file, or a preset: `paper` (the paper's pipeline) or `default`.
         #[arg(long)]
         config: Option<PathBuf>,
         /// Initial guess of the registration (overrides the configuration's).
@@ -163,7 +163,7 @@ enum Command {
         /// Set another template parameter: KEY=VALUE, repeatable.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
-        /// Detector configuration (RON).
+        /// Detector configuration: a RON file, or a preset: `paper` (the paper's pipeline) or `default`.
         #[arg(long)]
         config: Option<PathBuf>,
         /// Breakdown bound: probabilistic TPR below this.
@@ -806,9 +806,16 @@ fn simulate_cmd(
     Ok(())
 }
 
+/// The detector configuration of `--config`: a RON file, or the name of a built-in preset
+/// (`default`, `paper`) when no file of that name exists.
 fn detector_config(path: Option<&Path>) -> Result<detector::DetectorConfig> {
     match path {
         None => Ok(detector::DetectorConfig::default()),
+        Some(p) if !p.exists() && p.to_str().and_then(detector::DetectorConfig::preset).is_some() => {
+            Ok(p.to_str()
+                .and_then(detector::DetectorConfig::preset)
+                .unwrap_or_default())
+        }
         Some(p) => {
             let text = std::fs::read_to_string(p)
                 .with_context(|| format!("cannot read {}", p.display()))?;
@@ -944,7 +951,17 @@ fn run_cmd(
     if let Some(r) = recorder {
         viz_finished(&r.finish()?);
     }
-    let rep = report::Report::new(&outcome, &options.detector);
+    let mut rep = report::Report::new(&outcome, &options.detector);
+    // The paper's pipeline on the same scenario and seed, beside the configured detector.
+    let paper = detector::DetectorConfig::paper();
+    if options.detector != paper {
+        let paper_options = run::RunOptions {
+            detector: paper.clone(),
+            ..options.clone()
+        };
+        let paper_outcome = run::run(&sc, &paper_options, &mut run::NoObserver)?;
+        rep.paper_preset = Some(report::PresetSummary::new(&paper_outcome, &paper));
+    }
     report::write_report_files(
         &staging,
         &rep,

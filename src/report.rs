@@ -169,6 +169,33 @@ pub struct Report {
     pub detector: detector::DetectorConfig,
     /// Throughput (varies between runs; everything else is reproducible).
     pub timing: Timing,
+    /// The paper's pipeline (`--config paper`) on the same scenario and seed, when the run's
+    /// detector is another one (`urbanscan run` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub paper_preset: Option<PresetSummary>,
+}
+
+/// The scores of another detector preset on the same run, for comparison.
+#[derive(Clone, Debug, Serialize)]
+pub struct PresetSummary {
+    /// Its primary scheme.
+    pub probabilistic: SchemeReport,
+    /// Its deterministic baseline.
+    pub deterministic: SchemeReport,
+    /// Its registration error.
+    pub registration: RegistrationSummary,
+}
+
+impl PresetSummary {
+    /// The summary of a run with detector settings `detector`.
+    pub fn new(outcome: &RunOutcome, detector: &detector::DetectorConfig) -> PresetSummary {
+        let full = Report::new(outcome, detector);
+        PresetSummary {
+            probabilistic: full.probabilistic,
+            deterministic: full.deterministic,
+            registration: full.registration,
+        }
+    }
 }
 
 impl Report {
@@ -183,7 +210,7 @@ impl Report {
             moving_objects: outcome.scorer.moving_objects,
             probabilistic: SchemeReport::new(
                 &outcome.scorer.probabilistic,
-                detector.gating.threshold(),
+                detector.decision_threshold(),
                 bands,
             ),
             deterministic: SchemeReport::new(
@@ -196,6 +223,7 @@ impl Report {
             scoring: outcome.scorer.config().clone(),
             detector: detector.clone(),
             timing: outcome.timing,
+            paper_preset: None,
         }
     }
 }
@@ -288,6 +316,24 @@ pub fn summary_markdown(r: &Report) -> String {
         r.seed, r.frames, r.moving_objects, r.collisions
     );
     let _ = writeln!(s, "## Table I\n\n```\n{}```\n", table_one(r));
+    if let Some(paper) = &r.paper_preset {
+        let _ = writeln!(
+            s,
+            "## This detector beside the paper's pipeline (`--config paper`)\n"
+        );
+        let _ = writeln!(s, "| | this run P | paper preset P | this run D | paper preset D |");
+        let _ = writeln!(s, "|---|---|---|---|---|");
+        let rows = [
+            ("TPR %", pct(r.probabilistic.rates.tpr), pct(paper.probabilistic.rates.tpr), pct(r.deterministic.rates.tpr), pct(paper.deterministic.rates.tpr)),
+            ("FPR %", pct(r.probabilistic.rates.fpr), pct(paper.probabilistic.rates.fpr), pct(r.deterministic.rates.fpr), pct(paper.deterministic.rates.fpr)),
+            ("AUC", num(r.probabilistic.auc), num(paper.probabilistic.auc), num(r.deterministic.auc), num(paper.deterministic.auc)),
+            ("registration p95 (m)", num(r.registration.translation_error.p95), num(paper.registration.translation_error.p95), String::new(), String::new()),
+        ];
+        for (name, a, b, c, d) in rows {
+            let _ = writeln!(s, "| {name} | {a} | {b} | {c} | {d} |");
+        }
+        let _ = writeln!(s);
+    }
     let _ = writeln!(s, "## Per class (probabilistic / deterministic)\n");
     let _ = writeln!(
         s,

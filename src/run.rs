@@ -166,7 +166,7 @@ pub fn scorer_for(config: &DetectorConfig, scoring: &ScoringConfig) -> Scorer {
             .occlusion
             .enabled
             .then_some(config.occlusion.threshold),
-        config.gating.threshold(),
+        config.decision_threshold(),
         config.deterministic.threshold,
     )
 }

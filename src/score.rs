@@ -433,7 +433,7 @@ impl Scorer {
             Scheme::Deterministic => c.label_deterministic,
         };
         let score_of = |c: &Cluster| match scheme {
-            Scheme::Probabilistic => c.nis,
+            Scheme::Probabilistic => c.score,
             Scheme::Deterministic => c.displacement,
         };
         let mut outcomes = vec![Outcome::Ignored; result.clusters.len()];

@@ -59,6 +59,7 @@ fn cluster(beams: std::ops::Range<u32>, label: Label, nis: f64, displacement: f6
         points: beams.map(|beam| PointRef { age: 0, beam }).collect(),
         label,
         label_deterministic: label,
+        score: (label != Label::Unknown).then_some(nis),
         nis: (label != Label::Unknown).then_some(nis),
         displacement: (label != Label::Unknown).then_some(displacement),
         p_occluded: Some(0.0),

@@ -72,6 +72,7 @@ impl DetectorConfig {
         DetectorConfig {
             segmentation: SegmentationConfig {
                 distance_threshold: 0.3,
+                breakpoint_incidence: None,
             },
             registration: RegistrationConfig {
                 method: IcpMethod::PointToLine,
@@ -124,6 +125,12 @@ impl DetectorConfig {
         }
     }
 
+    /// The threshold of the primary (probabilistic) decision: a cluster is dynamic when its
+    /// [`crate::Cluster::score`] exceeds it. The NIS gate's `M_d` (eq. 3).
+    pub fn decision_threshold(&self) -> f64 {
+        self.gating.threshold()
+    }
+
     /// A named preset: `"default"` ([`DetectorConfig::default`]) or `"paper"`
     /// ([`DetectorConfig::paper`]); `None` for any other name (see [`PRESETS`]).
     pub fn preset(name: &str) -> Option<DetectorConfig> {
@@ -140,14 +147,24 @@ impl DetectorConfig {
 #[serde(deny_unknown_fields, default)]
 pub struct SegmentationConfig {
     /// Two points closer than this belong to the same cluster (single linkage), metres.
-    /// Paper: 0.3 m.
+    /// Paper: 0.3 m. With `breakpoint_incidence` it is the floor d₀ of the adaptive
+    /// threshold.
     pub distance_threshold: f64,
+    /// Range-adaptive threshold (beyond the paper; see [`crate::segment`]): the
+    /// shallowest incidence λ between beam and surface whose consecutive returns are
+    /// still linked, radians, in `D(r) = max(d₀, r sin Δφ / sin(λ − Δφ) + 3σ_r)` (Borges
+    /// and Aldon 2004), Δφ the scan's angle increment and σ_r `noise.range_sigma`.
+    /// `None`: the fixed threshold of the paper. Default 30°: far objects stay whole
+    /// (D = 0.3 m at 17 m, 0.9 m at 50 m for 0.5° beams) while objects a few decimetres
+    /// apart near the sensor stay apart.
+    pub breakpoint_incidence: Option<f64>,
 }
 
 impl Default for SegmentationConfig {
     fn default() -> Self {
         Self {
             distance_threshold: 0.3,
+            breakpoint_incidence: Some(30f64.to_radians()),
         }
     }
 }
@@ -505,6 +522,15 @@ impl DetectorConfig {
             "segmentation.distance_threshold",
             self.segmentation.distance_threshold,
         )?;
+        if let Some(incidence) = self.segmentation.breakpoint_incidence
+            && !(incidence > 0.0 && incidence < std::f64::consts::FRAC_PI_2)
+        {
+            return Err(ConfigError::Invalid {
+                field: "segmentation.breakpoint_incidence",
+                value: incidence.to_string(),
+                reason: "must be an angle strictly between 0 and π/2 radians",
+            });
+        }
         let registration = &self.registration;
         positive(
             "registration.translation_epsilon",

@@ -21,12 +21,13 @@ use crate::associate::mutual_nearest_neighbours;
 use crate::config::InitialGuess;
 use crate::gate;
 use crate::gaussian::{Gaussian2, mixture_moments, return_covariance};
-use crate::integrate::{BufferedScan, ScanBuffer, WindowClusters, structure_size};
+use crate::integrate::{BufferedScan, MergedPoints, ScanBuffer, WindowClusters, structure_size};
 use crate::occlude::pair_occlusion_probabilities;
 use crate::register::{ReferenceScan, register_with_prior};
-use crate::result::{Association, Cluster, Label};
+use crate::result::{Association, Cluster, Label, TrackState};
+use crate::track::{Observation, ScanVisibility, Tracker};
 use crate::scan::Pose2;
-use crate::segment::euclidean_clusters;
+use crate::segment::{Breakpoint, adaptive_clusters, euclidean_clusters};
 use crate::{DetectorConfig, FrameResult, Scan};
 
 /// The motion detector: feed it scans in time order.
@@ -35,6 +36,10 @@ pub struct Detector {
     buffer: ScanBuffer,
     frame: u64,
     prior_error: PriorError,
+    /// The current scan's pose in the world frame (the first scan's sensor frame), by
+    /// composing the registration chain.
+    world_from_sensor: Pose2,
+    tracker: Tracker,
 }
 
 /// Running RMS of how far registration moved away from its initial guess (translation plus
@@ -78,10 +83,12 @@ impl Detector {
             config.integration.separation,
         );
         Detector {
+            tracker: Tracker::new(config.tracking.clone()),
             config,
             buffer,
             frame: 0,
             prior_error: PriorError::default(),
+            world_from_sensor: Pose2::IDENTITY,
         }
     }
 
@@ -104,6 +111,8 @@ impl Detector {
         );
         self.frame = 0;
         self.prior_error = PriorError::default();
+        self.world_from_sensor = Pose2::IDENTITY;
+        self.tracker.reset();
     }
 
     /// Processes the next scan and returns the frame's result.
@@ -155,6 +164,9 @@ impl Detector {
                 (registration, motion)
             }
         };
+        if frame > 0 {
+            self.world_from_sensor = self.world_from_sensor.compose(&previous_from_current);
+        }
         let reference = ReferenceScan::new(&points, &config.registration);
         self.buffer.push(
             BufferedScan {
@@ -169,11 +181,23 @@ impl Detector {
 
         // The current window: merge, cluster, eq. 2.
         let merged = self.buffer.merged();
-        let members = euclidean_clusters(
-            &merged.points,
-            &merged.refs,
-            config.segmentation.distance_threshold,
-        );
+        let members = match config.segmentation.breakpoint_incidence {
+            None => euclidean_clusters(
+                &merged.points,
+                &merged.refs,
+                config.segmentation.distance_threshold,
+            ),
+            Some(incidence) => adaptive_clusters(
+                &merged.points,
+                &merged.refs,
+                &Breakpoint {
+                    floor: config.segmentation.distance_threshold,
+                    angle_increment: scan.angle_increment,
+                    incidence,
+                    range_sigma: config.noise.range_sigma,
+                },
+            ),
+        };
         let mut clusters = Vec::with_capacity(members.len());
         let mut window = WindowClusters::default();
         for indices in &members {
@@ -198,9 +222,11 @@ impl Detector {
                 points,
                 label: Label::Unknown,
                 label_deterministic: Label::Unknown,
+                score: None,
                 nis: None,
                 displacement: None,
                 p_occluded: None,
+                track: None,
             });
             window.gaussians.push(gaussian);
         }
@@ -217,12 +243,101 @@ impl Detector {
             );
         }
         self.buffer.push_window(window);
+        if self.config.tracking.enabled {
+            self.track(scan, &merged, &members, &mut clusters);
+        }
 
         FrameResult {
             stamp: scan.stamp,
             registration,
             clusters,
             associations,
+        }
+    }
+
+    /// The tracking stage ([`crate::track`]): each cluster's points from the newest scan
+    /// become an observation in the world frame (the older scans of the window were
+    /// observed before: using them again would count the same returns several times);
+    /// the tracker associates, updates and judges motion; a cluster takes its track's
+    /// motion score as its score, and its label from the track (`Unknown` while the track
+    /// is tentative).
+    fn track(
+        &mut self,
+        scan: &Scan,
+        merged: &MergedPoints,
+        members: &[Vec<usize>],
+        clusters: &mut [Cluster],
+    ) {
+        let world_from_sensor = self.world_from_sensor;
+        let rotation = world_from_sensor.rotation_matrix();
+        let mut points_in_world: Vec<Vec<[f64; 2]>> = Vec::with_capacity(members.len());
+        let mut gaussians: Vec<Option<Gaussian2>> = Vec::with_capacity(members.len());
+        for indices in members {
+            let newest: Vec<(Vector2<f64>, nalgebra::Matrix2<f64>)> = indices
+                .iter()
+                .filter(|&&i| merged.refs.get(i).is_some_and(|r| r.age == 0))
+                .filter_map(|&i| {
+                    let p = merged.points.get(i)?;
+                    let [x, y] = world_from_sensor.transform_point(*p);
+                    let cov = merged.covs.get(i)?;
+                    Some((Vector2::new(x, y), rotation * cov * rotation.transpose()))
+                })
+                .collect();
+            points_in_world.push(newest.iter().map(|(p, _)| [p.x, p.y]).collect());
+            gaussians.push(mixture_moments(&newest));
+        }
+        // Clusters and observations: `members` and `clusters` are in the same order, one
+        // cluster per non-empty member list.
+        let mut observation_of_cluster = Vec::with_capacity(clusters.len());
+        let mut observations = Vec::with_capacity(clusters.len());
+        for (gaussian, points) in gaussians.iter().zip(&points_in_world) {
+            let Some(gaussian) = gaussian else {
+                observation_of_cluster.push(None);
+                continue;
+            };
+            observation_of_cluster.push(Some(observations.len()));
+            observations.push(Observation {
+                mean_in_world: gaussian.mean_array(),
+                cov_in_world: gaussian.cov_array(),
+                points_in_world: points,
+                size: points.len(),
+            });
+        }
+        let visibility = ScanVisibility::new(
+            scan,
+            &world_from_sensor,
+            self.config.tracking.visibility_margin,
+            self.config.tracking.visibility_beams,
+        );
+        let reports = self.tracker.update(scan.stamp, &observations, &visibility);
+        let sensor_from_world = world_from_sensor.inverse();
+        for (cluster, observation) in clusters.iter_mut().zip(observation_of_cluster) {
+            let report = observation.and_then(|o| reports.get(o).copied().flatten());
+            let Some(report) = report else {
+                cluster.score = None;
+                cluster.label = Label::Unknown;
+                continue;
+            };
+            cluster.track = Some(TrackState {
+                id: report.track_id,
+                velocity: sensor_from_world.rotate_vector(report.velocity_in_world),
+                velocity_covariance: rotate_covariance(
+                    &sensor_from_world,
+                    report.velocity_covariance,
+                ),
+                confirmed: report.confirmed,
+            });
+            if report.confirmed {
+                cluster.score = Some(report.motion_score);
+                cluster.label = if report.moving {
+                    Label::Dynamic
+                } else {
+                    Label::Static
+                };
+            } else {
+                cluster.score = None;
+                cluster.label = Label::Unknown;
+            }
         }
     }
 
@@ -313,6 +428,7 @@ impl Detector {
                     Label::Static
                 }
             };
+            cluster.score = Some(nis);
             cluster.nis = Some(nis);
             cluster.displacement = Some(displacement);
             cluster.p_occluded = p_occluded;
@@ -329,4 +445,14 @@ impl Detector {
         }
         associations
     }
+}
+
+/// `R C Rᵀ` for the rotation of `a_from_b` and a covariance `C` in frame `b`.
+fn rotate_covariance(a_from_b: &Pose2, c: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
+    let rotation = a_from_b.rotation_matrix();
+    let rotated = rotation * nalgebra::Matrix2::new(c[0][0], c[0][1], c[1][0], c[1][1]) * rotation.transpose();
+    [
+        [rotated[(0, 0)], rotated[(0, 1)]],
+        [rotated[(1, 0)], rotated[(1, 1)]],
+    ]
 }

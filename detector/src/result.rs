@@ -58,6 +58,10 @@ pub struct Cluster {
     /// Classification by the deterministic baseline (centroid displacement threshold), with
     /// the same occlusion checking.
     pub label_deterministic: Label,
+    /// The score `label` is decided on (dynamic when it exceeds the detector's decision
+    /// threshold, [`crate::DetectorConfig::decision_threshold`]): the NIS (eq. 3) for the
+    /// paper's pipeline; `None` when the cluster was not classified. ROC curves sweep it.
+    pub score: Option<f64>,
     /// Normalised innovation squared against its correspondence (eq. 3); `None` without one.
     pub nis: Option<f64>,
     /// Displacement of the mean from its correspondence, metres; `None` without one.
@@ -65,6 +69,22 @@ pub struct Cluster {
     /// Probability that its apparent motion is explained by occlusion (eq. 6); `None` when
     /// not evaluated.
     pub p_occluded: Option<f64>,
+    /// The track the cluster's newest returns went to ([`crate::track`]); `None` without
+    /// tracking, or when they went to none.
+    pub track: Option<TrackState>,
+}
+
+/// A cluster's track, as the tracker left it after this frame.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrackState {
+    /// Track id (never reused within a run).
+    pub id: u64,
+    /// Velocity over ground, m/s, in the current sensor frame's axes.
+    pub velocity: [f64; 2],
+    /// Its covariance, m²/s², same axes.
+    pub velocity_covariance: [[f64; 2]; 2],
+    /// Confirmed (M hits of N scans); the label is `Unknown` until then.
+    pub confirmed: bool,
 }
 
 /// A correspondence between a current cluster and an earlier one (Section III-A).

@@ -10,6 +10,20 @@
 //! cost for this fixed radius (measured: 1.0 ms with kiddo's radius query vs ~0.1 ms for a
 //! merged window of 1,300 points).
 //!
+//! **Range-adaptive threshold** (beyond the paper). A fixed threshold splits far objects:
+//! beams Δφ apart hit a surface at range r about r·Δφ apart, and at 0.5° that reaches
+//! 0.3 m at 34 m. [`adaptive_clusters`] links two points when their distance is at most
+//! the larger of their thresholds
+//!
+//! `D(r) = max(d₀, r · sin Δφ / sin(λ − Δφ) + 3σ_r)`
+//!
+//! the adaptive breakpoint rule of Borges and Aldon (*Line extraction in 2D range images
+//! for mobile robotics*, J. Intell. Robot. Syst. 40, 2004): the largest gap two
+//! consecutive returns of one surface can show when the surface is seen at an incidence
+//! no shallower than λ from the beam, plus the range noise. Because it is a property of
+//! each point (its range from the sensor) and not of the beam order, it applies to merged,
+//! unordered windows as it does to single scans.
+//!
 //! The result does not depend on the order of the input: each point carries a key (its
 //! [`PointRef`]), the points of a cluster are sorted by key and clusters are sorted by
 //! their smallest key, so a shuffled merged scan clusters identically.
@@ -36,7 +50,154 @@ pub fn euclidean_clusters(
     if threshold.is_finite() && threshold > 0.0 {
         connect_within(points, threshold, &mut components);
     }
-    // Group by root, then order canonically by key.
+    canonical_clusters(count, keys, &mut components)
+}
+
+/// The adaptive breakpoint rule's parameters ([`adaptive_clusters`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Breakpoint {
+    /// Floor d₀ of the threshold, metres.
+    pub floor: f64,
+    /// Angular spacing Δφ of the beams, radians.
+    pub angle_increment: f64,
+    /// Shallowest incidence λ between beam and surface still linked, radians (> Δφ).
+    pub incidence: f64,
+    /// Range noise σ_r, metres (3σ_r is added).
+    pub range_sigma: f64,
+}
+
+impl Breakpoint {
+    /// `D(r)` of the module documentation, metres, for a point at range `range` (m).
+    /// Never below the floor; the floor alone when λ ≤ Δφ or a value is not finite.
+    pub fn threshold(&self, range: f64) -> f64 {
+        let spacing = self.angle_increment.abs();
+        let denominator = (self.incidence - spacing).sin();
+        let adaptive = range * spacing.sin() / denominator + 3.0 * self.range_sigma;
+        if denominator > 0.0 && adaptive.is_finite() {
+            adaptive.max(self.floor)
+        } else {
+            self.floor
+        }
+    }
+}
+
+/// Clusters `points` (any order, in the frame of the sensor they are ranged from) with the
+/// range-adaptive rule: two points are linked when they are at most
+/// `max(D(rᵢ), D(rⱼ))` apart, `rᵢ` a point's distance from the sensor origin. Same
+/// conventions and canonical order as [`euclidean_clusters`]; with `incidence` ≤
+/// `angle_increment` it gives exactly `euclidean_clusters(points, keys, floor)`.
+pub fn adaptive_clusters(
+    points: &[[f64; 2]],
+    keys: &[PointRef],
+    breakpoint: &Breakpoint,
+) -> Vec<Vec<usize>> {
+    let count = points.len().min(keys.len());
+    let points = &points[..count];
+    if count == 0 {
+        return Vec::new();
+    }
+    let mut components = UnionFind::new(count);
+    if breakpoint.floor.is_finite() && breakpoint.floor > 0.0 {
+        let thresholds: Vec<f64> = points
+            .iter()
+            .map(|p| breakpoint.threshold(p[0].hypot(p[1])))
+            .collect();
+        connect_adaptive(points, &thresholds, breakpoint.floor, &mut components);
+    }
+    canonical_clusters(count, keys, &mut components)
+}
+
+/// Joins every pair `(a, b)` with `|a − b| ≤ max(t_a, t_b)`, all thresholds at least
+/// `floor`. Cells are `floor / √2` wide, so the points of one cell are linked directly;
+/// from each occupied cell the cells within its largest threshold are searched (a
+/// binary search per column of the sorted cell list), and a pair is tested against the
+/// threshold of the point on the searching side: every linked pair is found from the
+/// side of its larger threshold.
+fn connect_adaptive(
+    points: &[[f64; 2]],
+    thresholds: &[f64],
+    floor: f64,
+    components: &mut UnionFind,
+) {
+    let cell_size = floor / std::f64::consts::SQRT_2;
+    let grid = CellGrid::new(points, cell_size);
+    let cells = grid.cells();
+    for cell in cells {
+        let members = grid.members(cell);
+        if let Some((&(_, first), rest)) = members.split_first() {
+            for &(_, other) in rest {
+                components.union(first, other);
+            }
+        }
+    }
+    for cell in cells {
+        let members = grid.members(cell);
+        let Some(&(_, representative)) = members.first() else {
+            continue;
+        };
+        let largest = members
+            .iter()
+            .filter_map(|&(_, i)| thresholds.get(i).copied())
+            .fold(floor, f64::max);
+        // Cells whose nearest points can be within `largest`: |Δcell| ≤ ⌈largest/size⌉ + 1
+        // along each axis (the points sit anywhere inside their cells).
+        let reach = ((largest / cell_size).ceil() as i64).saturating_add(1);
+        let (cx, cy) = cell.key;
+        let last_column = cx.saturating_add(reach);
+        // Each occupied column within reach: one contiguous run of the sorted cells.
+        let mut position =
+            cells.partition_point(|other| other.key < (cx.saturating_sub(reach), i64::MIN));
+        while let Some(column) = cells.get(position).map(|other| other.key.0) {
+            if column > last_column {
+                break;
+            }
+            let next_column = position
+                + cells
+                    .get(position..)
+                    .unwrap_or_default()
+                    .partition_point(|other| other.key.0 == column);
+            let run = cells.get(position..next_column).unwrap_or_default();
+            let start = run.partition_point(|other| other.key.1 < cy.saturating_sub(reach));
+            for other in run.get(start..).unwrap_or_default() {
+                if other.key.1 > cy.saturating_add(reach) {
+                    break;
+                }
+                if other.key == cell.key {
+                    continue;
+                }
+                let others = grid.members(other);
+                let Some(&(_, other_representative)) = others.first() else {
+                    continue;
+                };
+                if components.find(representative) == components.find(other_representative) {
+                    continue;
+                }
+                'pairs: for &(_, a) in members {
+                    let (Some(pa), Some(&ta)) = (points.get(a), thresholds.get(a)) else {
+                        continue;
+                    };
+                    let ta_sq = ta * ta;
+                    for &(_, b) in others {
+                        let Some(pb) = points.get(b) else { continue };
+                        let (ex, ey) = (pa[0] - pb[0], pa[1] - pb[1]);
+                        if ex * ex + ey * ey <= ta_sq {
+                            components.union(a, b);
+                            break 'pairs;
+                        }
+                    }
+                }
+            }
+            position = next_column.max(position + 1);
+        }
+    }
+}
+
+/// Groups the points by component, points by key, clusters by their first key.
+fn canonical_clusters(
+    count: usize,
+    keys: &[PointRef],
+    components: &mut UnionFind,
+) -> Vec<Vec<usize>> {
     let mut by_root: Vec<Vec<usize>> = vec![Vec::new(); count];
     for index in 0..count {
         let root = components.find(index);

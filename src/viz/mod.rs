@@ -403,7 +403,7 @@ impl Recorder {
             series,
             trail: VecDeque::with_capacity(TRAIL_LENGTH),
             fov_in_sensor: Vec::new(),
-            nis_threshold: config.gating.threshold(),
+            nis_threshold: config.decision_threshold(),
             min_points: config.association.min_points,
             occlusion_threshold: config
                 .occlusion
@@ -615,7 +615,7 @@ impl Recorder {
             return false;
         };
         cluster.label == Label::Static
-            && cluster.nis.is_some_and(|nis| nis > self.nis_threshold)
+            && cluster.score.is_some_and(|score| score > self.nis_threshold)
             && cluster.p_occluded.is_some_and(|p| p > threshold)
     }
 
@@ -675,7 +675,7 @@ impl Recorder {
             .with_labels(
                 dynamic
                     .iter()
-                    .map(|c| format!("dynamic, NIS {:.1}", c.nis.unwrap_or(f64::NAN))),
+                    .map(|c| format!("dynamic, score {:.1}", c.score.unwrap_or(f64::NAN))),
             );
 
             let demoted: Vec<&detector::Cluster> =

@@ -6,7 +6,7 @@
 //!                   "converged": true, "degeneracy": 0.4, "inlier_fraction": 0.95},
 //!  "clusters": [{"x": 3.0, "y": 1.0, "cov": [[0.1, 0.0], [0.0, 0.2]], "points": 12,
 //!                "dynamic": true, "dynamic_deterministic": true, "label": "dynamic",
-//!                "label_deterministic": "dynamic", "nis": 14.2, "displacement": 0.8,
+//!                "label_deterministic": "dynamic", "score": 14.2, "nis": 14.2, "displacement": 0.8,
 //!                "p_occluded": 0.0}]}
 //! ```
 //!
@@ -72,6 +72,8 @@ pub struct ClusterRecord {
     pub label: Label,
     /// Deterministic label.
     pub label_deterministic: Label,
+    /// The score the probabilistic label is decided on (see `Cluster::score`).
+    pub score: Option<f64>,
     /// NIS against the correspondence.
     pub nis: Option<f64>,
     /// Displacement of the mean, metres.
@@ -107,6 +109,7 @@ impl DetectionRecord {
                     dynamic_deterministic: c.label_deterministic == Label::Dynamic,
                     label: c.label,
                     label_deterministic: c.label_deterministic,
+                    score: c.score,
                     nis: c.nis,
                     displacement: c.displacement,
                     p_occluded: c.p_occluded,
