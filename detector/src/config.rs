@@ -55,6 +55,9 @@ pub struct DetectorConfig {
     pub integration: IntegrationConfig,
     /// Probabilistic occlusion checking (Section III-D, eq. 4–6).
     pub occlusion: OcclusionConfig,
+    /// Multi-object tracking with shape-aware motion measurement ([`crate::track`],
+    /// beyond the paper).
+    pub tracking: TrackingConfig,
 }
 
 /// The named detector presets ([`DetectorConfig::preset`]).
@@ -120,6 +123,37 @@ impl DetectorConfig {
                 range_margin: 0.3,
                 threshold: 0.5,
                 seed: 0,
+            },
+            tracking: TrackingConfig {
+                enabled: false,
+                acceleration_sigma: 0.5,
+                initial_velocity_sigma: 10.0,
+                gate_certainty: 0.9999,
+                max_association_distance: 3.0,
+                confirmation_hits: 3,
+                confirmation_window: 5,
+                deletion_time: 0.5,
+                occlusion_hold_time: 2.0,
+                motion_certainty: 0.999,
+                min_measurement_sigma: 0.05,
+                measurement_inflation: 1.0,
+                min_birth_points: 3,
+                visibility_margin: 0.3,
+                visibility_beams: 1,
+                shape: ShapeConfig {
+                    enabled: true,
+                    min_points: 3,
+                    max_points: 16,
+                    normal_points: 64,
+                    normal_radius: 0.5,
+                    line_ratio: 0.1,
+                    iterations: 5,
+                    max_correspondence_distance: 0.5,
+                    min_correspondences: 3,
+                    min_overlap: 0.5,
+                    degeneracy_ratio: 0.02,
+                    unconstrained_variance: 1e4,
+                },
             },
         }
     }
@@ -425,6 +459,162 @@ impl Default for OcclusionConfig {
     }
 }
 
+/// Multi-object tracking ([`crate::track`]): constant-velocity Kalman filters in the world
+/// frame, gated global (Hungarian) association, M-of-N confirmation, deletion, occlusion
+/// hold, and the motion test on the velocity estimate. Beyond the paper; off in
+/// [`DetectorConfig::paper`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrackingConfig {
+    /// Run the tracker (default true; the paper preset: false).
+    pub enabled: bool,
+    /// White-acceleration intensity σ_a of the constant-velocity model: continuous white
+    /// noise acceleration of power spectral density q = σ_a² (per second), so the velocity
+    /// of a coasting track diffuses by σ_a·√(t / 1 s) m/s over t seconds. Given in m/s²
+    /// (the acceleration of a one-second manoeuvre). Default 0.5: a walker at 1.2 m/s is
+    /// sure within a second at 37.5 Hz, a car that brakes is followed within ~0.5 s.
+    pub acceleration_sigma: f64,
+    /// Standard deviation of the velocity of a newborn track, per axis, m/s (default 10:
+    /// an urban car at 36 km/h is one σ).
+    pub initial_velocity_sigma: f64,
+    /// Association gate: certainty level of the χ²₂ gate on the Mahalanobis distance
+    /// between an observation's centroid and a track's predicted centroid (default
+    /// 0.9999, a distance² of 18.4).
+    pub gate_certainty: f64,
+    /// Pairs farther apart than this are never associated, whatever their covariances,
+    /// metres (default 3).
+    pub max_association_distance: f64,
+    /// Confirmation: a track is confirmed after this many hits (M)...
+    pub confirmation_hits: u32,
+    /// ...within its last this many scans (N ≤ 64). A tentative track that can no longer
+    /// reach M hits within its first N scans is deleted. Default 3 of 5.
+    pub confirmation_window: u32,
+    /// A track that is visible but not observed for longer than this is deleted, seconds
+    /// (default 0.5). Out-of-view tracks (beyond the field of view or range) follow the
+    /// same rule.
+    pub deletion_time: f64,
+    /// A track whose predicted position is occluded (the scan returns nearer along its
+    /// bearing) is held, coasting on its prediction, for up to this long since its last
+    /// observation, seconds (default 2).
+    pub occlusion_hold_time: f64,
+    /// Motion test: a confirmed track is moving when `vᵀ P_v⁻¹ v` exceeds the χ²₂
+    /// quantile of this certainty (default 0.999: 13.8).
+    pub motion_certainty: f64,
+    /// Floor of the measurement standard deviation, added (squared) to every measurement
+    /// covariance, metres (default 0.05: consecutive cluster shapes differ by more than
+    /// the range noise).
+    pub min_measurement_sigma: f64,
+    /// Factor on the measurement covariance (default 1). Set it to the buffer size m when
+    /// observations come from merged windows whose consecutive members share returns.
+    pub measurement_inflation: f64,
+    /// An unassigned observation starts a track only with at least this many points
+    /// ([`crate::track::Observation::size`]; default 3, as `association.min_points`).
+    /// Smaller observations may still continue an existing track.
+    pub min_birth_points: usize,
+    /// [`crate::track::ScanVisibility`]: a point is occluded when a return along its
+    /// bearing is nearer than it by more than this, metres (default 0.3).
+    pub visibility_margin: f64,
+    /// [`crate::track::ScanVisibility`]: beams on each side of the point's bearing that
+    /// are consulted (default 1).
+    pub visibility_beams: u32,
+    /// Shape-aware displacement measurement ([`crate::shape`]).
+    pub shape: ShapeConfig,
+}
+
+impl Default for TrackingConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            acceleration_sigma: 0.5,
+            initial_velocity_sigma: 10.0,
+            gate_certainty: 0.9999,
+            max_association_distance: 3.0,
+            confirmation_hits: 3,
+            confirmation_window: 5,
+            deletion_time: 0.5,
+            occlusion_hold_time: 2.0,
+            motion_certainty: 0.999,
+            min_measurement_sigma: 0.05,
+            measurement_inflation: 1.0,
+            min_birth_points: 3,
+            visibility_margin: 0.3,
+            visibility_beams: 1,
+            shape: ShapeConfig::default(),
+        }
+    }
+}
+
+impl TrackingConfig {
+    /// The association gate on the squared Mahalanobis distance (χ²₂ quantile of
+    /// `gate_certainty`).
+    pub fn gate_threshold(&self) -> f64 {
+        gate::nis_threshold(self.gate_certainty)
+    }
+
+    /// The motion-test threshold on `vᵀ P_v⁻¹ v` (χ²₂ quantile of `motion_certainty`).
+    pub fn motion_threshold(&self) -> f64 {
+        gate::nis_threshold(self.motion_certainty)
+    }
+}
+
+/// Shape-aware displacement ([`crate::shape`]): translation-only point-to-line alignment of
+/// an observation's points to its track's previous points.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ShapeConfig {
+    /// Measure displacements by alignment (default true); otherwise always by centroid.
+    pub enabled: bool,
+    /// Fewer points than this (in the observation or the template): centroid instead.
+    pub min_points: usize,
+    /// At most this many points (evenly subsampled) take part in the alignment, on each
+    /// side (default 16).
+    pub max_points: usize,
+    /// At most this many of the template's points (evenly subsampled) are searched for the
+    /// neighbours of its normals (default 64).
+    pub normal_points: usize,
+    /// Neighbours within this radius of a template point fit its tangent line, metres
+    /// (default 0.5).
+    pub normal_radius: f64,
+    /// A neighbourhood is a line when the ratio of its smaller to its larger scatter
+    /// eigenvalue is below this (default 0.1); otherwise (a blob, or no neighbour) the
+    /// point is matched point-to-point.
+    pub line_ratio: f64,
+    /// Gauss–Newton iterations, each with new nearest neighbours (default 5).
+    pub iterations: u32,
+    /// Correspondences farther apart than this are rejected, metres (default 0.5).
+    pub max_correspondence_distance: f64,
+    /// Fewer correspondences than this: the alignment fails (centroid instead).
+    pub min_correspondences: usize,
+    /// The alignment fails unless at least this fraction of the observation's (subsampled)
+    /// points found a correspondence (default 0.5).
+    pub min_overlap: f64,
+    /// A direction whose information (eigenvalue of the Gauss–Newton Hessian) is below
+    /// this fraction of the largest is unconstrained (default 0.02): along a straight wall.
+    pub degeneracy_ratio: f64,
+    /// Variance given to the displacement along an unconstrained direction, m² (default
+    /// 10⁴: no information).
+    pub unconstrained_variance: f64,
+}
+
+impl Default for ShapeConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            min_points: 3,
+            max_points: 16,
+            normal_points: 64,
+            normal_radius: 0.5,
+            line_ratio: 0.1,
+            iterations: 5,
+            max_correspondence_distance: 0.5,
+            min_correspondences: 3,
+            min_overlap: 0.5,
+            degeneracy_ratio: 0.02,
+            unconstrained_variance: 1e4,
+        }
+    }
+}
+
 /// A configuration that could not be read or does not make sense.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
@@ -487,6 +677,17 @@ impl DetectorConfig {
                     field,
                     value: value.to_string(),
                     reason: "must be finite and not negative",
+                })
+            }
+        }
+        fn probability_open(field: &'static str, value: f64) -> Result<(), ConfigError> {
+            if value > 0.0 && value < 1.0 {
+                Ok(())
+            } else {
+                Err(ConfigError::Invalid {
+                    field,
+                    value: value.to_string(),
+                    reason: "must be strictly between 0 and 1",
                 })
             }
         }
@@ -588,6 +789,71 @@ impl DetectorConfig {
                 reason: "must be a probability in [0, 1]",
             });
         }
+        let tracking = &self.tracking;
+        positive("tracking.acceleration_sigma", tracking.acceleration_sigma)?;
+        positive(
+            "tracking.initial_velocity_sigma",
+            tracking.initial_velocity_sigma,
+        )?;
+        probability_open("tracking.gate_certainty", tracking.gate_certainty)?;
+        positive(
+            "tracking.max_association_distance",
+            tracking.max_association_distance,
+        )?;
+        let hits = tracking.confirmation_hits;
+        let window = tracking.confirmation_window;
+        if !(1..=64).contains(&window) || hits < 1 || hits > window {
+            return Err(ConfigError::Invalid {
+                field: "tracking.confirmation_hits",
+                value: format!("{hits} of {window}"),
+                reason: "must satisfy 1 <= confirmation_hits <= confirmation_window <= 64",
+            });
+        }
+        non_negative("tracking.deletion_time", tracking.deletion_time)?;
+        non_negative("tracking.occlusion_hold_time", tracking.occlusion_hold_time)?;
+        probability_open("tracking.motion_certainty", tracking.motion_certainty)?;
+        positive(
+            "tracking.min_measurement_sigma",
+            tracking.min_measurement_sigma,
+        )?;
+        positive(
+            "tracking.measurement_inflation",
+            tracking.measurement_inflation,
+        )?;
+        at_least_one("tracking.min_birth_points", tracking.min_birth_points)?;
+        non_negative("tracking.visibility_margin", tracking.visibility_margin)?;
+        let shape = &tracking.shape;
+        at_least_one("tracking.shape.min_points", shape.min_points)?;
+        if shape.max_points < shape.min_points {
+            return Err(ConfigError::Invalid {
+                field: "tracking.shape.max_points",
+                value: shape.max_points.to_string(),
+                reason: "must be at least tracking.shape.min_points",
+            });
+        }
+        at_least_one("tracking.shape.normal_points", shape.normal_points)?;
+        positive("tracking.shape.normal_radius", shape.normal_radius)?;
+        probability_open("tracking.shape.line_ratio", shape.line_ratio)?;
+        positive(
+            "tracking.shape.max_correspondence_distance",
+            shape.max_correspondence_distance,
+        )?;
+        at_least_one(
+            "tracking.shape.min_correspondences",
+            shape.min_correspondences,
+        )?;
+        if !(0.0..=1.0).contains(&shape.min_overlap) {
+            return Err(ConfigError::Invalid {
+                field: "tracking.shape.min_overlap",
+                value: shape.min_overlap.to_string(),
+                reason: "must be a fraction in [0, 1]",
+            });
+        }
+        probability_open("tracking.shape.degeneracy_ratio", shape.degeneracy_ratio)?;
+        positive(
+            "tracking.shape.unconstrained_variance",
+            shape.unconstrained_variance,
+        )?;
         Ok(())
     }
 }

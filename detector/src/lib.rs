@@ -22,6 +22,9 @@
 //! | [`associate`] | one-to-one mutual nearest neighbours | III-A |
 //! | [`gate`] | NIS χ² gate and deterministic baseline | III-B, eq. 3 |
 //! | [`occlude`] | sample-based occlusion probability | III-D, eq. 4–6 |
+//! | [`track`] | world-frame multi-object tracking, motion test on the velocity | beyond |
+//! | [`shape`] | shape-aware displacement (point-to-line alignment) | beyond |
+//! | [`assignment`] | Hungarian global assignment of gated pairs | beyond |
 //!
 //! ```
 //! use detector::{Detector, DetectorConfig, Scan};
@@ -41,6 +44,7 @@
 
 #![warn(missing_docs)]
 
+pub mod assignment;
 pub mod associate;
 pub mod config;
 pub mod gate;
@@ -53,7 +57,9 @@ pub mod register;
 pub mod result;
 pub mod scan;
 pub mod segment;
+pub mod shape;
 mod spatial;
+pub mod track;
 
 pub use config::{ConfigError, DetectorConfig};
 pub use pipeline::Detector;

@@ -1,0 +1,388 @@
+//! Shape-aware displacement of a tracked object (beyond the paper).
+//!
+//! The paper judges motion by the centroid of a cluster's visible points (eq. 2–3). The
+//! centroid slides whenever the visible part of an object changes: a long wall passed by
+//! the ego, a bus whose far end comes into view, a car turning its other side. Here a
+//! track's displacement between two observations is measured instead by aligning the new
+//! observation's points `pᵢ` to the track's previous points `q` (the *template*): a
+//! translation-only point-to-line least squares,
+//!
+//! `d* = argmin_d Σᵢ (nⱼ₍ᵢ₎ · (pᵢ − d − qⱼ₍ᵢ₎))²`,
+//!
+//! with `qⱼ₍ᵢ₎` the template point nearest to `pᵢ − d` and `nⱼ` its normal, fitted to the
+//! template's neighbouring points (principal axes of the neighbourhood; a point whose
+//! neighbourhood is not a line is matched point-to-point, `nnᵀ` replaced by `I`). For fixed
+//! correspondences the problem is linear: `H d = b` with `H = Σ nnᵀ` (the Gauss–Newton
+//! Hessian) and `b = Σ n nᵀ(p − q)`; a few iterations re-pair the points.
+//!
+//! **Covariance.** `Cov(d) = σ̂² H⁻¹`, σ̂² the residual variance. `H`'s eigenvectors are
+//! the directions the shape constrains: along a straight wall, every normal is
+//! perpendicular to the wall, `H` is rank one, and the displacement along the wall is
+//! unobservable. There the displacement keeps its initial value (the track's prediction)
+//! and gets the variance `unconstrained_variance` (no information), so the velocity along
+//! the wall stays uncertain and the track is never called moving for a slide of its
+//! centroid. An L-shaped car, or a pedestrian's legs, constrain both directions.
+//!
+//! Displacement convention: the observation is the template moved by `d`
+//! (`pᵢ ≈ qⱼ + d`), both in the world frame.
+
+use nalgebra::{Matrix2, Vector2};
+
+use crate::config::ShapeConfig;
+
+/// The previous points of a track, subsampled, with their normals.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ShapeTemplate {
+    points: Vec<Vector2<f64>>,
+    /// Unit normal of each point's tangent line, `None` for a point matched point-to-point.
+    normals: Vec<Option<Vector2<f64>>>,
+}
+
+/// The result of [`align_translation`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Alignment {
+    /// Displacement from the template to the observation (`p ≈ q + d`), metres, world frame.
+    pub displacement: Vector2<f64>,
+    /// Its covariance, m²: `σ̂² H⁻¹` on the constrained directions, `unconstrained_variance`
+    /// on the others.
+    pub covariance: Matrix2<f64>,
+    /// Correspondences used in the last iteration.
+    pub correspondences: usize,
+    /// Fraction of the observation's (subsampled) points with a correspondence.
+    pub overlap: f64,
+    /// Root-mean-square residual at the solution, metres.
+    pub rms: f64,
+    /// Number of directions the shape constrains (0, 1 or 2; 1 for a straight wall).
+    pub constrained_directions: usize,
+}
+
+/// Indices of at most `count` elements of `0..len`, evenly spread, in increasing order.
+fn even_subsample(len: usize, count: usize) -> impl Iterator<Item = usize> {
+    let take = len.min(count);
+    (0..take).map(move |k| if take == 0 { 0 } else { k * len / take })
+}
+
+/// Eigen-decomposition of a symmetric 2×2 matrix: eigenvalues (larger first) and unit
+/// eigenvectors.
+pub(crate) fn symmetric_eigen2(matrix: &Matrix2<f64>) -> ([f64; 2], [Vector2<f64>; 2]) {
+    let (a, b, c) = (
+        matrix[(0, 0)],
+        0.5 * (matrix[(0, 1)] + matrix[(1, 0)]),
+        matrix[(1, 1)],
+    );
+    let mean = 0.5 * (a + c);
+    let radius = (0.25 * (a - c) * (a - c) + b * b).sqrt();
+    let angle = 0.5 * (2.0 * b).atan2(a - c);
+    let (s, co) = angle.sin_cos();
+    (
+        [mean + radius, mean - radius],
+        [Vector2::new(co, s), Vector2::new(-s, co)],
+    )
+}
+
+impl ShapeTemplate {
+    /// A template from an observation's points (world frame): at most
+    /// `config.max_points` of them, evenly subsampled, each with the normal of the line
+    /// through its neighbours within `config.normal_radius` among (at most
+    /// `config.normal_points` of) all the points. Non-finite points are skipped.
+    pub fn new(points_in_world: &[[f64; 2]], config: &ShapeConfig) -> ShapeTemplate {
+        let finite: Vec<Vector2<f64>> = points_in_world
+            .iter()
+            .filter(|p| p[0].is_finite() && p[1].is_finite())
+            .map(|p| Vector2::new(p[0], p[1]))
+            .collect();
+        let support: Vec<Vector2<f64>> = even_subsample(finite.len(), config.normal_points)
+            .filter_map(|i| finite.get(i).copied())
+            .collect();
+        let radius_sq = config.normal_radius * config.normal_radius;
+        let mut points = Vec::new();
+        let mut normals = Vec::new();
+        for index in even_subsample(finite.len(), config.max_points) {
+            let Some(&point) = finite.get(index) else {
+                continue;
+            };
+            // Scatter of the neighbourhood (the point itself included).
+            let mut count = 0usize;
+            let mut sum = Vector2::zeros();
+            let mut sum_sq = Matrix2::zeros();
+            for other in support.iter().chain(std::iter::once(&point)) {
+                let offset = other - point;
+                if offset.norm_squared() <= radius_sq {
+                    count += 1;
+                    sum += offset;
+                    sum_sq += offset * offset.transpose();
+                }
+            }
+            let normal = if count >= 3 {
+                let n = count as f64;
+                let mean = sum / n;
+                let scatter = sum_sq / n - mean * mean.transpose();
+                let ([large, small], [_, minor]) = symmetric_eigen2(&scatter);
+                (large > 0.0 && small <= config.line_ratio * large).then_some(minor)
+            } else {
+                None
+            };
+            points.push(point);
+            normals.push(normal);
+        }
+        ShapeTemplate { points, normals }
+    }
+
+    /// The template's points, world frame, metres.
+    pub fn points(&self) -> &[Vector2<f64>] {
+        &self.points
+    }
+
+    /// The unit normal of each point (`None`: matched point-to-point).
+    pub fn normals(&self) -> &[Option<Vector2<f64>>] {
+        &self.normals
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// Whether the template has no point.
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+}
+
+/// Aligns an observation's points (world frame) to `template` by a translation, starting
+/// from `initial_displacement` (the track's predicted displacement since the template).
+///
+/// `None` when the alignment is not possible: fewer than `config.min_points` points on
+/// either side, fewer than `config.min_correspondences` correspondences or less overlap
+/// than `config.min_overlap`, or no constrained direction at all.
+pub fn align_translation(
+    template: &ShapeTemplate,
+    points_in_world: &[[f64; 2]],
+    initial_displacement: Vector2<f64>,
+    config: &ShapeConfig,
+) -> Option<Alignment> {
+    if !initial_displacement.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let finite: Vec<Vector2<f64>> = points_in_world
+        .iter()
+        .filter(|p| p[0].is_finite() && p[1].is_finite())
+        .map(|p| Vector2::new(p[0], p[1]))
+        .collect();
+    let source: Vec<Vector2<f64>> = even_subsample(finite.len(), config.max_points)
+        .filter_map(|i| finite.get(i).copied())
+        .collect();
+    let min_points = config.min_points.max(1);
+    if source.len() < min_points || template.len() < min_points {
+        return None;
+    }
+    let max_distance_sq = config.max_correspondence_distance * config.max_correspondence_distance;
+    let mut displacement = initial_displacement;
+    let mut solution = None;
+    for _ in 0..config.iterations.max(1) {
+        let Some(step) = solve(template, &source, displacement, max_distance_sq, config) else {
+            break;
+        };
+        let change = (step.displacement - displacement).norm();
+        displacement = step.displacement;
+        solution = Some(step);
+        if change < 1e-5 {
+            break;
+        }
+    }
+    let step = solution?;
+    // The residuals at the solution (correspondences of the final displacement).
+    let overlap = step.correspondences as f64 / source.len() as f64;
+    if step.correspondences < config.min_correspondences || overlap < config.min_overlap {
+        return None;
+    }
+    Some(Alignment {
+        displacement: step.displacement,
+        covariance: step.covariance,
+        correspondences: step.correspondences,
+        overlap,
+        rms: step.rms,
+        constrained_directions: step.constrained_directions,
+    })
+}
+
+/// One linear least-squares step with the correspondences of `displacement`.
+struct Step {
+    displacement: Vector2<f64>,
+    covariance: Matrix2<f64>,
+    correspondences: usize,
+    rms: f64,
+    constrained_directions: usize,
+}
+
+fn solve(
+    template: &ShapeTemplate,
+    source: &[Vector2<f64>],
+    displacement: Vector2<f64>,
+    max_distance_sq: f64,
+    config: &ShapeConfig,
+) -> Option<Step> {
+    let mut hessian = Matrix2::zeros();
+    let mut rhs = Vector2::zeros();
+    let mut pairs: Vec<(Vector2<f64>, Option<Vector2<f64>>)> = Vec::with_capacity(source.len());
+    for point in source {
+        let moved_back = point - displacement;
+        let mut best: Option<(f64, usize)> = None;
+        for (index, candidate) in template.points.iter().enumerate() {
+            let distance_sq = (candidate - moved_back).norm_squared();
+            if distance_sq <= max_distance_sq && best.is_none_or(|(d, _)| distance_sq < d) {
+                best = Some((distance_sq, index));
+            }
+        }
+        let Some((_, index)) = best else { continue };
+        let (Some(target), Some(normal)) =
+            (template.points.get(index), template.normals.get(index))
+        else {
+            continue;
+        };
+        let offset = point - target; // p − q: the displacement this pair sees
+        match normal {
+            Some(n) => {
+                hessian += n * n.transpose();
+                rhs += n * n.dot(&offset);
+            }
+            None => {
+                hessian += Matrix2::identity();
+                rhs += offset;
+            }
+        }
+        pairs.push((offset, *normal));
+    }
+    if pairs.is_empty() {
+        return None;
+    }
+    let ([large, small], axes) = symmetric_eigen2(&hessian);
+    if large.is_nan() || large <= 0.0 {
+        return None;
+    }
+    let mut solved = Vector2::zeros();
+    let mut constrained = [false; 2];
+    for ((value, axis), flag) in [large, small]
+        .iter()
+        .zip(axes.iter())
+        .zip(constrained.iter_mut())
+    {
+        if *value > config.degeneracy_ratio * large && *value > 0.0 {
+            solved += axis * (axis.dot(&rhs) / value);
+            *flag = true;
+        } else {
+            // Unobservable: keep the prediction.
+            solved += axis * axis.dot(&displacement);
+        }
+    }
+    // Residual variance at the solution.
+    let mut sum_sq = 0.0;
+    let mut dimensions = 0usize;
+    for (offset, normal) in &pairs {
+        let residual = offset - solved;
+        match normal {
+            Some(n) => {
+                sum_sq += n.dot(&residual).powi(2);
+                dimensions += 1;
+            }
+            None => {
+                sum_sq += residual.norm_squared();
+                dimensions += 2;
+            }
+        }
+    }
+    let constrained_directions = constrained.iter().filter(|c| **c).count();
+    let rms = (sum_sq / dimensions.max(1) as f64).sqrt();
+    let variance = sum_sq / dimensions.saturating_sub(constrained_directions).max(1) as f64;
+    let mut covariance = Matrix2::zeros();
+    for ((value, axis), flag) in [large, small]
+        .iter()
+        .zip(axes.iter())
+        .zip(constrained.iter())
+    {
+        let along = if *flag {
+            variance / value
+        } else {
+            config.unconstrained_variance
+        };
+        covariance += axis * axis.transpose() * along;
+    }
+    Some(Step {
+        displacement: solved,
+        covariance,
+        correspondences: pairs.len(),
+        rms,
+        constrained_directions,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn config() -> ShapeConfig {
+        ShapeConfig::default()
+    }
+
+    fn wall(from: f64, to: f64, step: f64) -> Vec<[f64; 2]> {
+        let count = ((to - from) / step).round() as usize;
+        (0..=count).map(|i| [from + i as f64 * step, 5.0]).collect()
+    }
+
+    fn l_shape(offset: [f64; 2]) -> Vec<[f64; 2]> {
+        let mut points: Vec<[f64; 2]> = (0..=20)
+            .map(|i| [offset[0] + i as f64 * 0.2, offset[1]])
+            .collect();
+        points.extend((1..=8).map(|i| [offset[0], offset[1] + i as f64 * 0.2]));
+        points
+    }
+
+    #[test]
+    fn eigen2_of_a_known_matrix() {
+        let ([large, small], [major, minor]) = symmetric_eigen2(&Matrix2::new(2.0, 1.0, 1.0, 2.0));
+        assert!((large - 3.0).abs() < 1e-12 && (small - 1.0).abs() < 1e-12);
+        assert!((major.x.abs() - major.y.abs()).abs() < 1e-12);
+        assert!(major.dot(&minor).abs() < 1e-12);
+    }
+
+    #[test]
+    fn wall_normals_are_perpendicular_and_slide_is_unconstrained() {
+        let template = ShapeTemplate::new(&wall(0.0, 10.0, 0.1), &config());
+        assert_eq!(template.len(), 16);
+        for normal in template.normals() {
+            let n = normal.expect("a wall point has a line normal");
+            assert!(n.x.abs() < 1e-9 && (n.y.abs() - 1.0).abs() < 1e-9);
+        }
+        // The visible part slid by 0.7 m along the wall; the wall did not move.
+        let observation = wall(0.7, 10.7, 0.1);
+        let alignment = align_translation(&template, &observation, Vector2::zeros(), &config())
+            .expect("aligns");
+        assert_eq!(alignment.constrained_directions, 1);
+        assert!(
+            alignment.displacement.norm() < 1e-9,
+            "{:?}",
+            alignment.displacement
+        );
+        assert!(alignment.covariance[(0, 0)] >= 1e3);
+        assert!(alignment.covariance[(1, 1)] < 1e-3);
+    }
+
+    #[test]
+    fn l_shape_constrains_both_directions() {
+        let template = ShapeTemplate::new(&l_shape([0.0, 0.0]), &config());
+        let moved = l_shape([0.25, -0.1]);
+        let alignment = align_translation(&template, &moved, Vector2::new(0.2, 0.0), &config())
+            .expect("aligns");
+        assert_eq!(alignment.constrained_directions, 2);
+        assert!((alignment.displacement - Vector2::new(0.25, -0.1)).norm() < 1e-6);
+        assert!(alignment.covariance[(0, 0)] < 1e-3 && alignment.covariance[(1, 1)] < 1e-3);
+    }
+
+    #[test]
+    fn no_overlap_fails() {
+        let template = ShapeTemplate::new(&l_shape([0.0, 0.0]), &config());
+        let far = l_shape([5.0, 5.0]);
+        assert!(align_translation(&template, &far, Vector2::zeros(), &config()).is_none());
+        assert!(align_translation(&template, &[[0.0, 0.0]], Vector2::zeros(), &config()).is_none());
+    }
+}

@@ -1,0 +1,835 @@
+//! Multi-object tracking in the world frame (beyond the paper; issue #14).
+//!
+//! The paper decides motion from two windows of m scans (eq. 3). A tracker decides it from
+//! as many scans as an object has been seen: a slow walker becomes as certain over a
+//! second as a car over four scans.
+//!
+//! **Model.** Each track carries a constant-velocity Kalman filter on a *reference point*
+//! of its object, state `x = (x, y, vx, vy)` in the world frame, with continuous white
+//! noise acceleration of intensity `q = σ_a²` (Bar-Shalom, Li, Kirubarajan 2001, §6.2.2):
+//!
+//! `F = [[I, Δt I], [0, I]]`, `Q = q [[Δt³/3 I, Δt²/2 I], [Δt²/2 I, Δt I]]`.
+//!
+//! The reference point starts at the first observation's centroid and is then moved by
+//! the *shape-aware displacement* of each new observation ([`crate::shape`]): the new
+//! points aligned to the track's previous points, with the covariance of that alignment.
+//! The centroid of the visible points (eq. 2, with its covariance) is the fallback when an
+//! alignment is not possible. Both are position measurements `z = r + d` (the reference
+//! point of the previous snapshot plus the measured displacement).
+//!
+//! **Association.** Each track predicts where the centroid of its next observation will be
+//! (its predicted reference point plus the last centroid's offset from it). The squared
+//! Mahalanobis distance of an observation's centroid, with `S = P_pos + P_obs + P_last +
+//! σ_min² I` (the eq. 3 form: both centroids' eq. 2 covariances, extent included, plus the
+//! track's predicted position covariance), is gated at the χ²₂ quantile of
+//! `gate_certainty`; the gated pairs are assigned globally ([`crate::assignment`],
+//! Hungarian method per connected component).
+//!
+//! **Life cycle.** An unassigned observation with at least `min_birth_points` points starts
+//! a tentative track (a smaller one can continue a track but never starts one). A track is
+//! confirmed after M hits within N scans; a tentative track that can no longer reach M
+//! hits in its first N scans is deleted. An unassigned track whose predicted centroid is
+//! **occluded** (the [`VisibilityQuery`]: a return nearer along its bearing; eq. 4–6 in
+//! spirit, on tracks) is held, coasting without counting a miss, up to
+//! `occlusion_hold_time` after its last observation; a visible (or out-of-view) track that
+//! is not observed for `deletion_time` is deleted. Ids are never reused.
+//!
+//! **Motion test.** Under the hypothesis "static" the velocity estimate is zero-mean with
+//! covariance `P_v` (the velocity block of the filter's covariance), so
+//! `s = vᵀ P_v⁻¹ v ~ χ²₂` ([`Track::motion_score`]); a confirmed track is moving when `s`
+//! exceeds the χ²₂ quantile of `motion_certainty`. `s` is the score to rank by (ROC).
+
+use nalgebra::{Matrix2, Matrix4, Matrix4x2, Vector2, Vector4};
+
+use crate::assignment::gated_assignment;
+use crate::config::TrackingConfig;
+use crate::scan::{Pose2, Scan};
+use crate::shape::{ShapeTemplate, align_translation};
+
+/// The constant-velocity Kalman filter of one track: state `(x, y, vx, vy)` (metres,
+/// m/s, world frame) and its 4×4 covariance.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ConstantVelocityFilter {
+    /// State `(x, y, vx, vy)`.
+    pub state: Vector4<f64>,
+    /// Covariance of the state (m², m²/s, m²/s²).
+    pub covariance: Matrix4<f64>,
+}
+
+impl ConstantVelocityFilter {
+    /// The transition matrix `F(Δt) = [[I, Δt I], [0, I]]`.
+    pub fn transition(dt: f64) -> Matrix4<f64> {
+        let mut f = Matrix4::identity();
+        f[(0, 2)] = dt;
+        f[(1, 3)] = dt;
+        f
+    }
+
+    /// The process noise of continuous white noise acceleration with intensity
+    /// `q = acceleration_sigma²`: `q [[Δt³/3, Δt²/2], [Δt²/2, Δt]]` per axis.
+    pub fn process_noise(dt: f64, acceleration_sigma: f64) -> Matrix4<f64> {
+        let q = acceleration_sigma * acceleration_sigma;
+        let (pp, pv, vv) = (q * dt.powi(3) / 3.0, q * dt * dt / 2.0, q * dt);
+        let mut noise = Matrix4::zeros();
+        for axis in 0..2 {
+            noise[(axis, axis)] = pp;
+            noise[(axis, axis + 2)] = pv;
+            noise[(axis + 2, axis)] = pv;
+            noise[(axis + 2, axis + 2)] = vv;
+        }
+        noise
+    }
+
+    /// Prediction over `dt` seconds: `x ← F x`, `P ← F P Fᵀ + Q`. A non-finite or
+    /// negative `dt` predicts nothing.
+    pub fn predict(&mut self, dt: f64, acceleration_sigma: f64) {
+        if !(dt.is_finite() && dt > 0.0) {
+            return;
+        }
+        let f = Self::transition(dt);
+        self.state = f * self.state;
+        let covariance =
+            f * self.covariance * f.transpose() + Self::process_noise(dt, acceleration_sigma);
+        self.covariance = symmetrised(&covariance);
+    }
+
+    /// Update with a position measurement `z` of covariance `r` (`H = [I 0]`), Joseph
+    /// form. Returns the normalised innovation squared, or `None` (and no change) when the
+    /// innovation covariance is not invertible or the input not finite.
+    pub fn update_position(&mut self, z: Vector2<f64>, r: &Matrix2<f64>) -> Option<f64> {
+        if !(z.iter().all(|v| v.is_finite()) && r.iter().all(|v| v.is_finite())) {
+            return None;
+        }
+        let innovation = z - self.position();
+        let s = symmetrised2(&(self.position_covariance() + r));
+        let s_inverse = s.try_inverse()?;
+        let p_ht: Matrix4x2<f64> = self.covariance.fixed_view::<4, 2>(0, 0).into_owned();
+        let gain = p_ht * s_inverse;
+        let mut i_kh = Matrix4::identity();
+        {
+            let mut block = i_kh.fixed_view_mut::<4, 2>(0, 0);
+            block -= gain;
+        }
+        let state = self.state + gain * innovation;
+        let covariance = i_kh * self.covariance * i_kh.transpose() + gain * r * gain.transpose();
+        if !(state.iter().all(|v| v.is_finite()) && covariance.iter().all(|v| v.is_finite())) {
+            return None;
+        }
+        self.state = state;
+        self.covariance = symmetrised(&covariance);
+        Some((innovation.transpose() * s_inverse * innovation).x.max(0.0))
+    }
+
+    /// Position `(x, y)`, metres.
+    pub fn position(&self) -> Vector2<f64> {
+        Vector2::new(self.state.x, self.state.y)
+    }
+
+    /// Velocity `(vx, vy)`, m/s.
+    pub fn velocity(&self) -> Vector2<f64> {
+        Vector2::new(self.state.z, self.state.w)
+    }
+
+    /// The position block of the covariance, m².
+    pub fn position_covariance(&self) -> Matrix2<f64> {
+        self.covariance.fixed_view::<2, 2>(0, 0).into_owned()
+    }
+
+    /// The velocity block of the covariance, m²/s².
+    pub fn velocity_covariance(&self) -> Matrix2<f64> {
+        self.covariance.fixed_view::<2, 2>(2, 2).into_owned()
+    }
+}
+
+fn symmetrised(m: &Matrix4<f64>) -> Matrix4<f64> {
+    (m + m.transpose()) * 0.5
+}
+
+fn symmetrised2(m: &Matrix2<f64>) -> Matrix2<f64> {
+    (m + m.transpose()) * 0.5
+}
+
+/// `vᵀ P⁻¹ v` for a 2-vector and a 2×2 covariance; 0 when `P` is not positive definite.
+fn quadratic_form(v: &Vector2<f64>, p: &Matrix2<f64>) -> f64 {
+    let p = symmetrised2(p);
+    let determinant = p[(0, 0)] * p[(1, 1)] - p[(0, 1)] * p[(0, 1)];
+    if !(determinant.is_finite() && determinant > 0.0 && p[(0, 0)] > 0.0) {
+        return 0.0;
+    }
+    let value =
+        (p[(1, 1)] * v.x * v.x - 2.0 * p[(0, 1)] * v.x * v.y + p[(0, 0)] * v.y * v.y) / determinant;
+    if value.is_finite() {
+        value.max(0.0)
+    } else {
+        0.0
+    }
+}
+
+/// Whether a point can be seen by the sensor in the current scan.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Visibility {
+    /// In the field of view and range, and nothing nearer along its bearing: an object
+    /// there would have been observed.
+    Visible,
+    /// A return along its bearing is nearer: something hides it.
+    Occluded,
+    /// Outside the field of view or beyond the maximum range.
+    OutOfView,
+}
+
+/// A visibility query for world points, answered from the current scan (for instance
+/// [`ScanVisibility`]). Any `Fn([f64; 2]) -> Visibility` is one.
+pub trait VisibilityQuery {
+    /// The visibility of `point_in_world` (metres, world frame) in the current scan.
+    fn visibility(&self, point_in_world: [f64; 2]) -> Visibility;
+}
+
+impl<F: Fn([f64; 2]) -> Visibility> VisibilityQuery for F {
+    fn visibility(&self, point_in_world: [f64; 2]) -> Visibility {
+        self(point_in_world)
+    }
+}
+
+/// Visibility from a scan's ranges: the point is transformed into the sensor frame
+/// (`world_from_sensor` is the scan's pose in the world), its bearing picks a beam, and
+/// it is [`Visibility::Occluded`] when a valid return of that beam or of its
+/// `beams` neighbours on each side is nearer than the point by more than `margin`.
+#[derive(Clone, Debug)]
+pub struct ScanVisibility<'a> {
+    scan: &'a Scan,
+    sensor_from_world: Pose2,
+    margin: f64,
+    beams: u32,
+}
+
+impl<'a> ScanVisibility<'a> {
+    /// A query on `scan`, taken at the pose `world_from_sensor`; `margin` (metres) and
+    /// `beams` as in the [`TrackingConfig`] fields `visibility_margin` and
+    /// `visibility_beams`.
+    pub fn new(scan: &'a Scan, world_from_sensor: &Pose2, margin: f64, beams: u32) -> Self {
+        ScanVisibility {
+            scan,
+            sensor_from_world: world_from_sensor.inverse(),
+            margin,
+            beams,
+        }
+    }
+}
+
+impl VisibilityQuery for ScanVisibility<'_> {
+    fn visibility(&self, point_in_world: [f64; 2]) -> Visibility {
+        let scan = self.scan;
+        let [x, y] = self.sensor_from_world.transform_point(point_in_world);
+        let range = x.hypot(y);
+        let bearing = y.atan2(x);
+        let increment = scan.angle_increment;
+        if !(range.is_finite() && increment.is_finite() && increment != 0.0) {
+            return Visibility::OutOfView;
+        }
+        let count = scan.ranges.len() as f64;
+        let beam = [0.0, std::f64::consts::TAU, -std::f64::consts::TAU]
+            .iter()
+            .map(|turn| ((bearing + turn - scan.angle_min) / increment).round())
+            .find(|index| *index >= 0.0 && *index < count);
+        let Some(beam) = beam else {
+            return Visibility::OutOfView;
+        };
+        let beam = beam as i64;
+        let spread = i64::from(self.beams);
+        let occluded = (beam - spread..=beam + spread).any(|index| {
+            usize::try_from(index)
+                .ok()
+                .and_then(|index| scan.ranges.get(index))
+                .is_some_and(|&measured| {
+                    scan.is_valid_range(measured) && f64::from(measured) + self.margin < range
+                })
+        });
+        if occluded {
+            Visibility::Occluded
+        } else if scan.range_max.is_finite() && range > scan.range_max {
+            Visibility::OutOfView
+        } else {
+            Visibility::Visible
+        }
+    }
+}
+
+/// One observation (a cluster) given to the tracker, in the world frame.
+#[derive(Clone, Copy, Debug)]
+pub struct Observation<'a> {
+    /// Centroid of the points (eq. 2), metres, world frame.
+    pub mean_in_world: [f64; 2],
+    /// Its eq. 2 covariance (extent included), m², world frame.
+    pub cov_in_world: [[f64; 2]; 2],
+    /// The points, metres, world frame (for the shape-aware displacement).
+    pub points_in_world: &'a [[f64; 2]],
+    /// Number of points that counts for birth (the pipeline's count in the best-covered
+    /// scan of a merged window; else `points_in_world.len()`).
+    pub size: usize,
+}
+
+impl Observation<'_> {
+    fn mean(&self) -> Vector2<f64> {
+        Vector2::new(self.mean_in_world[0], self.mean_in_world[1])
+    }
+
+    fn cov(&self) -> Matrix2<f64> {
+        let c = self.cov_in_world;
+        symmetrised2(&Matrix2::new(c[0][0], c[0][1], c[1][0], c[1][1]))
+    }
+
+    fn is_finite(&self) -> bool {
+        self.mean_in_world.iter().all(|v| v.is_finite())
+            && self.cov_in_world.iter().flatten().all(|v| v.is_finite())
+    }
+}
+
+/// Confirmation status of a track.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum TrackStatus {
+    /// Fewer than M hits so far.
+    Tentative,
+    /// M hits within N scans were reached.
+    Confirmed,
+}
+
+/// How a track's last update measured its displacement.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Measurement {
+    /// The track was born from the observation.
+    Birth,
+    /// Shape-aware: the points aligned to the previous points ([`crate::shape`]).
+    Shape,
+    /// The centroid of the points with its eq. 2 covariance (alignment not possible).
+    Centroid,
+}
+
+/// The reference point and centroid of a track at its last observation.
+#[derive(Clone, Debug, PartialEq)]
+struct CentroidSnapshot {
+    reference: Vector2<f64>,
+    centroid: Vector2<f64>,
+    cov: Matrix2<f64>,
+}
+
+/// The reference point and points of a track at its last observation with enough points.
+#[derive(Clone, Debug, PartialEq)]
+struct ShapeSnapshot {
+    reference: Vector2<f64>,
+    centroid: Vector2<f64>,
+    template: ShapeTemplate,
+}
+
+/// One tracked object.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Track {
+    id: u64,
+    status: TrackStatus,
+    filter: ConstantVelocityFilter,
+    hits: u32,
+    misses: u32,
+    age: u32,
+    history: u64,
+    last_hit: f64,
+    unseen_visible_time: f64,
+    held: bool,
+    last_measurement: Measurement,
+    centroid: CentroidSnapshot,
+    shape: Option<ShapeSnapshot>,
+}
+
+impl Track {
+    /// The id (unique over the tracker's life, never reused; the first is 1).
+    pub fn id(&self) -> u64 {
+        self.id
+    }
+
+    /// Tentative or confirmed.
+    pub fn status(&self) -> TrackStatus {
+        self.status
+    }
+
+    /// Whether the track is confirmed.
+    pub fn is_confirmed(&self) -> bool {
+        self.status == TrackStatus::Confirmed
+    }
+
+    /// The Kalman filter (state and covariance).
+    pub fn filter(&self) -> &ConstantVelocityFilter {
+        &self.filter
+    }
+
+    /// Reference point, metres, world frame.
+    pub fn position(&self) -> [f64; 2] {
+        let p = self.filter.position();
+        [p.x, p.y]
+    }
+
+    /// Velocity, m/s, world frame.
+    pub fn velocity(&self) -> [f64; 2] {
+        let v = self.filter.velocity();
+        [v.x, v.y]
+    }
+
+    /// The velocity block of the covariance, m²/s².
+    pub fn velocity_covariance(&self) -> [[f64; 2]; 2] {
+        let p = self.filter.velocity_covariance();
+        [[p[(0, 0)], p[(0, 1)]], [p[(1, 0)], p[(1, 1)]]]
+    }
+
+    /// The motion score `vᵀ P_v⁻¹ v`, χ²₂-distributed for a static object (0 when `P_v` is
+    /// not positive definite).
+    pub fn motion_score(&self) -> f64 {
+        quadratic_form(&self.filter.velocity(), &self.filter.velocity_covariance())
+    }
+
+    /// Observations assigned to the track (its birth included).
+    pub fn hits(&self) -> u32 {
+        self.hits
+    }
+
+    /// Scans in which it was visible but not observed.
+    pub fn misses(&self) -> u32 {
+        self.misses
+    }
+
+    /// Scans since its birth (1 in the scan it was born in).
+    pub fn age(&self) -> u32 {
+        self.age
+    }
+
+    /// Whether it is currently held by occlusion (coasting, not counting misses).
+    pub fn is_held(&self) -> bool {
+        self.held
+    }
+
+    /// How its last observation was measured.
+    pub fn last_measurement(&self) -> Measurement {
+        self.last_measurement
+    }
+
+    /// Stamp of its last observation, seconds.
+    pub fn last_observed(&self) -> f64 {
+        self.last_hit
+    }
+
+    /// The (subsampled) points of its last observation with enough points, world frame.
+    pub fn points_in_world(&self) -> Vec<[f64; 2]> {
+        self.shape.as_ref().map_or_else(Vec::new, |shape| {
+            shape.template.points().iter().map(|p| [p.x, p.y]).collect()
+        })
+    }
+
+    /// Where the centroid of its next observation is expected (the reference point plus
+    /// the last centroid's offset from it), world frame.
+    pub fn predicted_centroid(&self) -> [f64; 2] {
+        let c = self.centroid_prediction();
+        [c.x, c.y]
+    }
+
+    fn centroid_prediction(&self) -> Vector2<f64> {
+        self.filter.position() + (self.centroid.centroid - self.centroid.reference)
+    }
+
+    fn hits_in_window(&self, window: u32) -> u32 {
+        let mask = if window >= 64 {
+            u64::MAX
+        } else {
+            (1u64 << window) - 1
+        };
+        (self.history & mask).count_ones()
+    }
+}
+
+/// What became of one observation in [`Tracker::update`]: the track it went to and that
+/// track's state after the update.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackReport {
+    /// The track's id.
+    pub track_id: u64,
+    /// How the observation was used (`Birth`: it started the track).
+    pub measurement: Measurement,
+    /// The track's reference point, metres, world frame.
+    pub position_in_world: [f64; 2],
+    /// The track's velocity, m/s, world frame.
+    pub velocity_in_world: [f64; 2],
+    /// The velocity covariance, m²/s².
+    pub velocity_covariance: [[f64; 2]; 2],
+    /// [`Track::motion_score`].
+    pub motion_score: f64,
+    /// Whether the track is confirmed.
+    pub confirmed: bool,
+    /// Confirmed and `motion_score` above the motion threshold.
+    pub moving: bool,
+    /// Squared Mahalanobis distance of the association (0 for a birth).
+    pub association_distance: f64,
+}
+
+/// The multi-object tracker. Feed it, in time order, each frame's observations in the
+/// world frame.
+///
+/// ```
+/// use detector::config::TrackingConfig;
+/// use detector::track::{Observation, Tracker, Visibility};
+///
+/// let mut tracker = Tracker::new(TrackingConfig::default());
+/// let everything_visible = |_point_in_world: [f64; 2]| Visibility::Visible;
+/// // A small object moving along x at 1.5 m/s, observed at 37.5 Hz.
+/// for k in 0..40 {
+///     let t = k as f64 / 37.5;
+///     let x = 5.0 + 1.5 * t;
+///     let points_in_world = [[x - 0.1, 2.0], [x, 1.9], [x + 0.1, 2.0], [x, 2.1]];
+///     let observation = Observation {
+///         mean_in_world: [x, 2.0],
+///         cov_in_world: [[0.005, 0.0], [0.0, 0.005]],
+///         points_in_world: &points_in_world,
+///         size: points_in_world.len(),
+///     };
+///     let reports = tracker.update(t, &[observation], &everything_visible);
+///     if k == 39 {
+///         let report = reports[0].expect("the observation went to a track");
+///         assert_eq!(report.track_id, 1);
+///         assert!(report.confirmed && report.moving);
+///         assert!((report.velocity_in_world[0] - 1.5).abs() < 0.1);
+///     }
+/// }
+/// ```
+#[derive(Clone, Debug)]
+pub struct Tracker {
+    config: TrackingConfig,
+    tracks: Vec<Track>,
+    next_id: u64,
+    last_stamp: Option<f64>,
+    gate_threshold: f64,
+    motion_threshold: f64,
+}
+
+impl Tracker {
+    /// A tracker with the given configuration (not validated here:
+    /// [`crate::DetectorConfig::validate`] checks it; out-of-range values never panic).
+    pub fn new(config: TrackingConfig) -> Tracker {
+        Tracker {
+            gate_threshold: config.gate_threshold(),
+            motion_threshold: config.motion_threshold(),
+            config,
+            tracks: Vec::new(),
+            next_id: 1,
+            last_stamp: None,
+        }
+    }
+
+    /// The configuration in use.
+    pub fn config(&self) -> &TrackingConfig {
+        &self.config
+    }
+
+    /// The live tracks, in order of birth.
+    pub fn tracks(&self) -> &[Track] {
+        &self.tracks
+    }
+
+    /// The track with this id, if alive.
+    pub fn track(&self, id: u64) -> Option<&Track> {
+        self.tracks.iter().find(|track| track.id == id)
+    }
+
+    /// Whether a track is moving: confirmed, and its motion score above the χ²₂ quantile
+    /// of `motion_certainty`.
+    pub fn is_moving(&self, track: &Track) -> bool {
+        track.is_confirmed() && track.motion_score() > self.motion_threshold
+    }
+
+    /// The motion-test threshold in use.
+    pub fn motion_threshold(&self) -> f64 {
+        self.motion_threshold
+    }
+
+    /// Forgets every track (ids keep increasing: they are never reused).
+    pub fn reset(&mut self) {
+        self.tracks.clear();
+        self.last_stamp = None;
+    }
+
+    /// Processes one frame: predicts every track to `stamp` (seconds), associates the
+    /// observations (world frame), updates, holds occluded tracks, deletes lost ones and
+    /// starts new ones. Returns, for each observation, the track it went to (`None`: it
+    /// was not associated and too small to start a track, or tracking is disabled).
+    ///
+    /// `visibility` answers for the current scan whether a world point can be seen
+    /// ([`ScanVisibility`], or a closure).
+    pub fn update<V: VisibilityQuery + ?Sized>(
+        &mut self,
+        stamp: f64,
+        observations: &[Observation<'_>],
+        visibility: &V,
+    ) -> Vec<Option<TrackReport>> {
+        let mut reports = vec![None; observations.len()];
+        if !self.config.enabled || !stamp.is_finite() {
+            return reports;
+        }
+        let dt = match self.last_stamp {
+            Some(last) if stamp > last => stamp - last,
+            _ => 0.0,
+        };
+        if self.last_stamp.is_none_or(|last| stamp > last) {
+            self.last_stamp = Some(stamp);
+        }
+        let config = &self.config;
+        for track in &mut self.tracks {
+            track.filter.predict(dt, config.acceleration_sigma);
+            track.age = track.age.saturating_add(1);
+            track.history <<= 1;
+        }
+
+        // Gate.
+        let floor_sq = config.min_measurement_sigma * config.min_measurement_sigma;
+        let max_distance_sq = config.max_association_distance * config.max_association_distance;
+        let mut pairs = Vec::new();
+        for (t, track) in self.tracks.iter().enumerate() {
+            let predicted = track.centroid_prediction();
+            let base = track.filter.position_covariance()
+                + track.centroid.cov * config.measurement_inflation
+                + Matrix2::identity() * floor_sq;
+            for (o, observation) in observations.iter().enumerate() {
+                if !observation.is_finite() {
+                    continue;
+                }
+                let innovation = observation.mean() - predicted;
+                if innovation.norm_squared() > max_distance_sq {
+                    continue;
+                }
+                let s = base + observation.cov() * config.measurement_inflation;
+                let distance = mahalanobis_sq(&innovation, &s);
+                if distance <= self.gate_threshold {
+                    pairs.push((t, o, distance));
+                }
+            }
+        }
+        let assigned = gated_assignment(self.tracks.len(), observations.len(), &pairs);
+        let mut track_assigned = vec![false; self.tracks.len()];
+        let mut observation_assigned = vec![false; observations.len()];
+        for &(t, o) in &assigned {
+            let (Some(track), Some(observation)) = (self.tracks.get_mut(t), observations.get(o))
+            else {
+                continue;
+            };
+            let distance = pairs
+                .iter()
+                .find(|p| p.0 == t && p.1 == o)
+                .map_or(0.0, |p| p.2);
+            let measurement = correct(track, observation, stamp, config);
+            if let Some(flag) = track_assigned.get_mut(t) {
+                *flag = true;
+            }
+            if let Some(flag) = observation_assigned.get_mut(o) {
+                *flag = true;
+            }
+            if let Some(slot) = reports.get_mut(o) {
+                *slot = Some(report(track, measurement, distance, self.motion_threshold));
+            }
+        }
+
+        // Unassigned tracks: hold, miss, delete.
+        let hits_needed = config.confirmation_hits;
+        let window = config.confirmation_window;
+        for (track, assigned) in self.tracks.iter_mut().zip(&track_assigned) {
+            if *assigned {
+                continue;
+            }
+            match visibility.visibility(track.predicted_centroid()) {
+                Visibility::Occluded => track.held = true,
+                Visibility::Visible => {
+                    track.held = false;
+                    track.misses = track.misses.saturating_add(1);
+                    track.unseen_visible_time += dt;
+                }
+                Visibility::OutOfView => {
+                    track.held = false;
+                    track.unseen_visible_time += dt;
+                }
+            }
+        }
+        let (deletion_time, hold_time) = (config.deletion_time, config.occlusion_hold_time);
+        self.tracks.retain(|track| {
+            let unseen = stamp - track.last_hit;
+            let lost = track.unseen_visible_time > deletion_time || unseen > hold_time;
+            let hopeless = track.status == TrackStatus::Tentative
+                && track.hits.saturating_add(window.saturating_sub(track.age)) < hits_needed;
+            !(lost || hopeless)
+        });
+
+        // Births.
+        for (o, observation) in observations.iter().enumerate() {
+            if observation_assigned.get(o).copied().unwrap_or(true)
+                || observation.size < config.min_birth_points
+                || !observation.is_finite()
+            {
+                continue;
+            }
+            let track = birth(self.next_id, observation, stamp, config);
+            self.next_id = self.next_id.saturating_add(1);
+            if let Some(slot) = reports.get_mut(o) {
+                *slot = Some(report(
+                    &track,
+                    Measurement::Birth,
+                    0.0,
+                    self.motion_threshold,
+                ));
+            }
+            self.tracks.push(track);
+        }
+        reports
+    }
+}
+
+/// `νᵀ S⁻¹ ν`, `+inf` when `S` is not positive definite.
+fn mahalanobis_sq(innovation: &Vector2<f64>, s: &Matrix2<f64>) -> f64 {
+    let s = symmetrised2(s);
+    let determinant = s[(0, 0)] * s[(1, 1)] - s[(0, 1)] * s[(0, 1)];
+    if !(determinant.is_finite() && determinant > 0.0 && s[(0, 0)] > 0.0) {
+        return f64::INFINITY;
+    }
+    let (x, y) = (innovation.x, innovation.y);
+    let value = (s[(1, 1)] * x * x - 2.0 * s[(0, 1)] * x * y + s[(0, 0)] * y * y) / determinant;
+    if value.is_nan() { f64::INFINITY } else { value }
+}
+
+fn report(
+    track: &Track,
+    measurement: Measurement,
+    association_distance: f64,
+    motion_threshold: f64,
+) -> TrackReport {
+    let motion_score = track.motion_score();
+    TrackReport {
+        track_id: track.id,
+        measurement,
+        position_in_world: track.position(),
+        velocity_in_world: track.velocity(),
+        velocity_covariance: track.velocity_covariance(),
+        motion_score,
+        confirmed: track.is_confirmed(),
+        moving: track.is_confirmed() && motion_score > motion_threshold,
+        association_distance,
+    }
+}
+
+fn birth(id: u64, observation: &Observation<'_>, stamp: f64, config: &TrackingConfig) -> Track {
+    let mean = observation.mean();
+    let floor_sq = config.min_measurement_sigma * config.min_measurement_sigma;
+    let position_cov =
+        observation.cov() * config.measurement_inflation + Matrix2::identity() * floor_sq;
+    let velocity_var = config.initial_velocity_sigma * config.initial_velocity_sigma;
+    let mut covariance = Matrix4::zeros();
+    covariance
+        .fixed_view_mut::<2, 2>(0, 0)
+        .copy_from(&position_cov);
+    covariance[(2, 2)] = velocity_var;
+    covariance[(3, 3)] = velocity_var;
+    let shape =
+        (observation.points_in_world.len() >= config.shape.min_points).then(|| ShapeSnapshot {
+            reference: mean,
+            centroid: mean,
+            template: ShapeTemplate::new(observation.points_in_world, &config.shape),
+        });
+    let mut track = Track {
+        id,
+        status: TrackStatus::Tentative,
+        filter: ConstantVelocityFilter {
+            state: Vector4::new(mean.x, mean.y, 0.0, 0.0),
+            covariance,
+        },
+        hits: 1,
+        misses: 0,
+        age: 1,
+        history: 1,
+        last_hit: stamp,
+        unseen_visible_time: 0.0,
+        held: false,
+        last_measurement: Measurement::Birth,
+        centroid: CentroidSnapshot {
+            reference: mean,
+            centroid: mean,
+            cov: observation.cov(),
+        },
+        shape,
+    };
+    if config.confirmation_hits <= 1 {
+        track.status = TrackStatus::Confirmed;
+    }
+    track
+}
+
+/// The Kalman update of `track` with `observation`: shape-aware displacement when the
+/// alignment succeeds, else the centroid's.
+fn correct(
+    track: &mut Track,
+    observation: &Observation<'_>,
+    stamp: f64,
+    config: &TrackingConfig,
+) -> Measurement {
+    let floor = Matrix2::identity() * (config.min_measurement_sigma * config.min_measurement_sigma);
+    let inflation = config.measurement_inflation;
+    let mean = observation.mean();
+    let predicted = track.filter.position();
+    let aligned = if config.shape.enabled {
+        track.shape.as_ref().and_then(|shape| {
+            // Start from the prediction once the velocity is known, from the centroid's
+            // displacement before.
+            let initial = if track.hits >= 2 {
+                predicted - shape.reference
+            } else {
+                mean - shape.centroid
+            };
+            let alignment = align_translation(
+                &shape.template,
+                observation.points_in_world,
+                initial,
+                &config.shape,
+            )?;
+            Some((
+                shape.reference + alignment.displacement,
+                alignment.covariance * inflation + floor,
+            ))
+        })
+    } else {
+        None
+    };
+    let (measurement, (z, r)) = match aligned {
+        Some(aligned) => (Measurement::Shape, aligned),
+        None => (
+            Measurement::Centroid,
+            (
+                track.centroid.reference + (mean - track.centroid.centroid),
+                (observation.cov() + track.centroid.cov) * inflation + floor,
+            ),
+        ),
+    };
+    // A failed update (singular or non-finite) keeps the prediction; the hit still counts.
+    let _ = track.filter.update_position(z, &r);
+    let reference = track.filter.position();
+    track.centroid = CentroidSnapshot {
+        reference,
+        centroid: mean,
+        cov: observation.cov(),
+    };
+    if observation.points_in_world.len() >= config.shape.min_points {
+        track.shape = Some(ShapeSnapshot {
+            reference,
+            centroid: mean,
+            template: ShapeTemplate::new(observation.points_in_world, &config.shape),
+        });
+    }
+    track.hits = track.hits.saturating_add(1);
+    track.history |= 1;
+    track.last_hit = stamp;
+    track.unseen_visible_time = 0.0;
+    track.held = false;
+    track.last_measurement = measurement;
+    if track.status == TrackStatus::Tentative
+        && track.hits_in_window(config.confirmation_window) >= config.confirmation_hits
+    {
+        track.status = TrackStatus::Confirmed;
+    }
+    measurement
+}
