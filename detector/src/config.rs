@@ -152,7 +152,6 @@ impl DetectorConfig {
                     min_correspondences: 3,
                     min_overlap: 0.5,
                     degeneracy_ratio: 0.02,
-                    unconstrained_variance: 1e4,
                 },
             },
         }
@@ -591,9 +590,6 @@ pub struct ShapeConfig {
     /// A direction whose information (eigenvalue of the Gauss–Newton Hessian) is below
     /// this fraction of the largest is unconstrained (default 0.02): along a straight wall.
     pub degeneracy_ratio: f64,
-    /// Variance given to the displacement along an unconstrained direction, m² (default
-    /// 10⁴: no information).
-    pub unconstrained_variance: f64,
 }
 
 impl Default for ShapeConfig {
@@ -610,7 +606,6 @@ impl Default for ShapeConfig {
             min_correspondences: 3,
             min_overlap: 0.5,
             degeneracy_ratio: 0.02,
-            unconstrained_variance: 1e4,
         }
     }
 }
@@ -850,10 +845,6 @@ impl DetectorConfig {
             });
         }
         probability_open("tracking.shape.degeneracy_ratio", shape.degeneracy_ratio)?;
-        positive(
-            "tracking.shape.unconstrained_variance",
-            shape.unconstrained_variance,
-        )?;
         Ok(())
     }
 }

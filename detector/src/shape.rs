@@ -18,10 +18,16 @@
 //! **Covariance.** `Cov(d) = σ̂² H⁻¹`, σ̂² the residual variance. `H`'s eigenvectors are
 //! the directions the shape constrains: along a straight wall, every normal is
 //! perpendicular to the wall, `H` is rank one, and the displacement along the wall is
-//! unobservable. There the displacement keeps its initial value (the track's prediction)
-//! and gets the variance `unconstrained_variance` (no information), so the velocity along
-//! the wall stays uncertain and the track is never called moving for a slide of its
-//! centroid. An L-shaped car, or a pedestrian's legs, constrain both directions.
+//! unobservable. An eigenvalue below `degeneracy_ratio` times the largest marks such a
+//! direction: the displacement there keeps its initial value (the track's prediction)
+//! and the result carries **no** variance for it ([`Alignment::variances`] is `None`), so
+//! the tracker measures only the constrained components (scalar updates along the
+//! constrained axes). A large-but-finite variance would not do: the wall's estimated
+//! direction is tilted by the noise of its normals, and a huge variance along a slightly
+//! tilted axis turns millimetres of noise across the wall into metres along it. The
+//! velocity along the wall stays uncertain and the track is never called moving for a
+//! slide of its centroid. An L-shaped car, or a pedestrian's legs, constrain both
+//! directions.
 //!
 //! Displacement convention: the observation is the template moved by `d`
 //! (`pᵢ ≈ qⱼ + d`), both in the world frame.
@@ -43,9 +49,13 @@ pub struct ShapeTemplate {
 pub struct Alignment {
     /// Displacement from the template to the observation (`p ≈ q + d`), metres, world frame.
     pub displacement: Vector2<f64>,
-    /// Its covariance, m²: `σ̂² H⁻¹` on the constrained directions, `unconstrained_variance`
-    /// on the others.
-    pub covariance: Matrix2<f64>,
+    /// The eigenvectors of the Gauss–Newton Hessian `H` (unit vectors, larger eigenvalue
+    /// first)...
+    pub axes: [Vector2<f64>; 2],
+    /// ...and the variance of the displacement along each, m² (`σ̂² / λᵢ`); `None` along
+    /// an unconstrained direction (no information: the displacement there is the initial
+    /// one).
+    pub variances: [Option<f64>; 2],
     /// Correspondences used in the last iteration.
     pub correspondences: usize,
     /// Fraction of the observation's (subsampled) points with a correspondence.
@@ -54,6 +64,18 @@ pub struct Alignment {
     pub rms: f64,
     /// Number of directions the shape constrains (0, 1 or 2; 1 for a straight wall).
     pub constrained_directions: usize,
+}
+
+impl Alignment {
+    /// The information matrix of the displacement, `Σᵢ uᵢuᵢᵀ / σᵢ²` over the constrained
+    /// axes, m⁻² (singular along a wall).
+    pub fn information(&self) -> Matrix2<f64> {
+        self.axes
+            .iter()
+            .zip(self.variances.iter())
+            .filter_map(|(axis, variance)| variance.map(|v| axis * axis.transpose() / v))
+            .fold(Matrix2::zeros(), |sum, term| sum + term)
+    }
 }
 
 /// Indices of at most `count` elements of `0..len`, evenly spread, in increasing order.
@@ -198,7 +220,8 @@ pub fn align_translation(
     }
     Some(Alignment {
         displacement: step.displacement,
-        covariance: step.covariance,
+        axes: step.axes,
+        variances: step.variances,
         correspondences: step.correspondences,
         overlap,
         rms: step.rms,
@@ -209,7 +232,8 @@ pub fn align_translation(
 /// One linear least-squares step with the correspondences of `displacement`.
 struct Step {
     displacement: Vector2<f64>,
-    covariance: Matrix2<f64>,
+    axes: [Vector2<f64>; 2],
+    variances: [Option<f64>; 2],
     correspondences: usize,
     rms: f64,
     constrained_directions: usize,
@@ -294,22 +318,21 @@ fn solve(
     let constrained_directions = constrained.iter().filter(|c| **c).count();
     let rms = (sum_sq / dimensions.max(1) as f64).sqrt();
     let variance = sum_sq / dimensions.saturating_sub(constrained_directions).max(1) as f64;
-    let mut covariance = Matrix2::zeros();
-    for ((value, axis), flag) in [large, small]
+    let mut variances = [None; 2];
+    for ((value, flag), slot) in [large, small]
         .iter()
-        .zip(axes.iter())
         .zip(constrained.iter())
+        .zip(variances.iter_mut())
     {
-        let along = if *flag {
-            variance / value
-        } else {
-            config.unconstrained_variance
-        };
-        covariance += axis * axis.transpose() * along;
+        if *flag {
+            // A numerical floor (1 µm²): noiseless input has zero residuals.
+            *slot = Some((variance / value).max(1e-12));
+        }
     }
     Some(Step {
         displacement: solved,
-        covariance,
+        axes,
+        variances,
         correspondences: pairs.len(),
         rms,
         constrained_directions,
@@ -363,8 +386,15 @@ mod tests {
             "{:?}",
             alignment.displacement
         );
-        assert!(alignment.covariance[(0, 0)] >= 1e3);
-        assert!(alignment.covariance[(1, 1)] < 1e-3);
+        let along = alignment.variances.iter().zip(alignment.axes.iter());
+        for (variance, axis) in along {
+            match variance {
+                None => assert!(axis.x.abs() > 0.999, "unconstrained along the wall"),
+                Some(v) => assert!(axis.y.abs() > 0.999 && *v < 1e-3),
+            }
+        }
+        let information = alignment.information();
+        assert!(information[(0, 0)].abs() < 1e-6 * information[(1, 1)]);
     }
 
     #[test]
@@ -375,7 +405,12 @@ mod tests {
             .expect("aligns");
         assert_eq!(alignment.constrained_directions, 2);
         assert!((alignment.displacement - Vector2::new(0.25, -0.1)).norm() < 1e-6);
-        assert!(alignment.covariance[(0, 0)] < 1e-3 && alignment.covariance[(1, 1)] < 1e-3);
+        assert!(
+            alignment
+                .variances
+                .iter()
+                .all(|v| v.is_some_and(|v| v < 1e-3))
+        );
     }
 
     #[test]

@@ -29,8 +29,9 @@
 //! a tentative track (a smaller one can continue a track but never starts one). A track is
 //! confirmed after M hits within N scans; a tentative track that can no longer reach M
 //! hits in its first N scans is deleted. An unassigned track whose predicted centroid is
-//! **occluded** (the [`VisibilityQuery`]: a return nearer along its bearing; eq. 4–6 in
-//! spirit, on tracks) is held, coasting without counting a miss, up to
+//! **occluded** (the [`VisibilityQuery`]: a return nearer along the bearing of its
+//! predicted centroid or of one of its predicted points; eq. 4–6 in spirit, on tracks) is
+//! held, coasting without counting a miss, up to
 //! `occlusion_hold_time` after its last observation; a visible (or out-of-view) track that
 //! is not observed for `deletion_time` is deleted. Ids are never reused.
 //!
@@ -44,7 +45,7 @@ use nalgebra::{Matrix2, Matrix4, Matrix4x2, Vector2, Vector4};
 use crate::assignment::gated_assignment;
 use crate::config::TrackingConfig;
 use crate::scan::{Pose2, Scan};
-use crate::shape::{ShapeTemplate, align_translation};
+use crate::shape::{ShapeTemplate, align_translation, symmetric_eigen2};
 
 /// The constant-velocity Kalman filter of one track: state `(x, y, vx, vy)` (metres,
 /// m/s, world frame) and its 4×4 covariance.
@@ -118,6 +119,53 @@ impl ConstantVelocityFilter {
         self.state = state;
         self.covariance = symmetrised(&covariance);
         Some((innovation.transpose() * s_inverse * innovation).x.max(0.0))
+    }
+
+    /// Update with the scalar measurement `z = axisᵀ (x, y)` of variance `r` (a component
+    /// of the position along the unit vector `axis`), Joseph form. Returns the normalised
+    /// innovation squared, or `None` (and no change) for a non-positive innovation
+    /// variance or non-finite input.
+    ///
+    /// `frozen`, a unit vector, names a direction whose position and velocity components
+    /// the update must not change (a Schmidt "consider" update: those rows of the gain
+    /// are zeroed, the Joseph form keeps the covariance exact for that gain, and their
+    /// variances stay as they are). Along a wall the alignment's constrained axis is the
+    /// wall's normal up to the noise of the normals; without freezing, the filter would
+    /// read that tilt as information about the position along the wall.
+    pub fn update_projected(
+        &mut self,
+        axis: &Vector2<f64>,
+        z: f64,
+        r: f64,
+        frozen: Option<&Vector2<f64>>,
+    ) -> Option<f64> {
+        if !(z.is_finite() && r.is_finite() && axis.iter().all(|v| v.is_finite())) {
+            return None;
+        }
+        let h = Vector4::new(axis.x, axis.y, 0.0, 0.0);
+        let p_h = self.covariance * h;
+        let s = h.dot(&p_h) + r;
+        if !(s.is_finite() && s > 0.0) {
+            return None;
+        }
+        let innovation = z - h.dot(&self.state);
+        let mut gain = p_h / s;
+        if let Some(u) = frozen {
+            let position = Vector2::new(gain.x, gain.y);
+            let velocity = Vector2::new(gain.z, gain.w);
+            let position = position - u * u.dot(&position);
+            let velocity = velocity - u * u.dot(&velocity);
+            gain = Vector4::new(position.x, position.y, velocity.x, velocity.y);
+        }
+        let i_kh = Matrix4::identity() - gain * h.transpose();
+        let state = self.state + gain * innovation;
+        let covariance = i_kh * self.covariance * i_kh.transpose() + gain * gain.transpose() * r;
+        if !(state.iter().all(|v| v.is_finite()) && covariance.iter().all(|v| v.is_finite())) {
+            return None;
+        }
+        self.state = state;
+        self.covariance = symmetrised(&covariance);
+        Some(innovation * innovation / s)
     }
 
     /// Position `(x, y)`, metres.
@@ -636,7 +684,7 @@ impl Tracker {
             if *assigned {
                 continue;
             }
-            match visibility.visibility(track.predicted_centroid()) {
+            match track_visibility(track, visibility) {
                 Visibility::Occluded => track.held = true,
                 Visibility::Visible => {
                     track.held = false;
@@ -679,6 +727,65 @@ impl Tracker {
             self.tracks.push(track);
         }
         reports
+    }
+}
+
+/// How visible a track's predicted extent is: [`Visibility::Occluded`] when its predicted
+/// centroid or any of (at most 8 of) its template points, moved by the predicted
+/// displacement, is occluded (a partly hidden object may well go unobserved: its cluster
+/// splits or shrinks); otherwise the visibility of the predicted centroid.
+fn track_visibility<V: VisibilityQuery + ?Sized>(track: &Track, visibility: &V) -> Visibility {
+    let centroid = visibility.visibility(track.predicted_centroid());
+    if centroid == Visibility::Occluded {
+        return centroid;
+    }
+    if let Some(shape) = &track.shape {
+        let shift = track.filter.position() - shape.reference;
+        let points = shape.template.points();
+        let step = points.len().div_ceil(8).max(1);
+        let occluded = points.iter().step_by(step).any(|point| {
+            let moved = point + shift;
+            visibility.visibility([moved.x, moved.y]) == Visibility::Occluded
+        });
+        if occluded {
+            return Visibility::Occluded;
+        }
+    }
+    centroid
+}
+
+/// The axes along which an alignment's displacement is measured, and the direction to
+/// freeze (see [`ConstantVelocityFilter::update_projected`]).
+///
+/// With two constrained directions: the Hessian's axes, nothing frozen. With one (a
+/// straight wall): the unconstrained axis is frozen, and it is taken from the
+/// observation's own eq. 2 covariance (its major axis) when that is elongated, because the
+/// major axis of all the points is steadier from scan to scan than the Hessian's axis from
+/// the (subsampled) normals: a frozen axis that turns from scan to scan lets the large
+/// variance along the wall leak, a little each scan, into the velocity across it.
+fn measurement_axes(
+    alignment: &crate::shape::Alignment,
+    observation_cov: &Matrix2<f64>,
+) -> ([Vector2<f64>; 2], Option<Vector2<f64>>) {
+    match alignment.variances {
+        [Some(_), Some(_)] => (alignment.axes, None),
+        [Some(_), None] => {
+            let ([large, small], [major, minor]) = symmetric_eigen2(observation_cov);
+            let [constrained, free] = alignment.axes;
+            // Use the covariance's axes when they agree with the alignment's (elongated,
+            // and within ~6° of the same direction).
+            if large > 0.0 && small < 0.01 * large && major.dot(&free).abs() > 0.995 {
+                let sign = if minor.dot(&constrained) < 0.0 {
+                    -1.0
+                } else {
+                    1.0
+                };
+                ([minor * sign, major], Some(major))
+            } else {
+                ([constrained, free], Some(free))
+            }
+        }
+        _ => (alignment.axes, None),
     }
 }
 
@@ -768,7 +875,6 @@ fn correct(
     stamp: f64,
     config: &TrackingConfig,
 ) -> Measurement {
-    let floor = Matrix2::identity() * (config.min_measurement_sigma * config.min_measurement_sigma);
     let inflation = config.measurement_inflation;
     let mean = observation.mean();
     let predicted = track.filter.position();
@@ -787,26 +893,40 @@ fn correct(
                 initial,
                 &config.shape,
             )?;
-            Some((
-                shape.reference + alignment.displacement,
-                alignment.covariance * inflation + floor,
-            ))
+            Some((shape.reference + alignment.displacement, alignment))
         })
     } else {
         None
     };
-    let (measurement, (z, r)) = match aligned {
-        Some(aligned) => (Measurement::Shape, aligned),
-        None => (
-            Measurement::Centroid,
-            (
-                track.centroid.reference + (mean - track.centroid.centroid),
-                (observation.cov() + track.centroid.cov) * inflation + floor,
-            ),
-        ),
+    let floor_sq = config.min_measurement_sigma * config.min_measurement_sigma;
+    let measurement = match aligned {
+        Some((z, alignment)) => {
+            // Only the constrained components are measured (scalar updates along the
+            // Hessian's axes), and an unconstrained axis is frozen: nothing is learnt
+            // along a wall, not even through the noise in the wall's direction.
+            let (axes, frozen) = measurement_axes(&alignment, &observation.cov());
+            for (axis, variance) in axes.iter().zip(alignment.variances.iter()) {
+                if let Some(variance) = variance {
+                    let _ = track.filter.update_projected(
+                        axis,
+                        axis.dot(&z),
+                        variance * inflation + floor_sq,
+                        frozen.as_ref(),
+                    );
+                }
+            }
+            Measurement::Shape
+        }
+        None => {
+            let z = track.centroid.reference + (mean - track.centroid.centroid);
+            let r = (observation.cov() + track.centroid.cov) * inflation
+                + Matrix2::identity() * floor_sq;
+            // A failed update (singular or non-finite) keeps the prediction; the hit
+            // still counts.
+            let _ = track.filter.update_position(z, &r);
+            Measurement::Centroid
+        }
     };
-    // A failed update (singular or non-finite) keeps the prediction; the hit still counts.
-    let _ = track.filter.update_position(z, &r);
     let reference = track.filter.position();
     track.centroid = CentroidSnapshot {
         reference,
