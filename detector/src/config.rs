@@ -159,9 +159,14 @@ impl DetectorConfig {
     }
 
     /// The threshold of the primary (probabilistic) decision: a cluster is dynamic when its
-    /// [`crate::Cluster::score`] exceeds it. The NIS gate's `M_d` (eq. 3).
+    /// [`crate::Cluster::score`] exceeds it: the tracker's motion-test threshold when
+    /// tracking is enabled, else the NIS gate's `M_d` (eq. 3).
     pub fn decision_threshold(&self) -> f64 {
-        self.gating.threshold()
+        if self.tracking.enabled {
+            self.tracking.motion_threshold()
+        } else {
+            self.gating.threshold()
+        }
     }
 
     /// A named preset: `"default"` ([`DetectorConfig::default`]) or `"paper"`
