@@ -7,8 +7,14 @@
 //!  "clusters": [{"x": 3.0, "y": 1.0, "cov": [[0.1, 0.0], [0.0, 0.2]], "points": 12,
 //!                "dynamic": true, "dynamic_deterministic": true, "label": "dynamic",
 //!                "label_deterministic": "dynamic", "score": 14.2, "nis": 14.2, "displacement": 0.8,
-//!                "p_occluded": 0.0}]}
+//!                "p_occluded": 0.0,
+//!                "track": {"id": 7, "velocity": [1.2, 0.1],
+//!                          "velocity_covariance": [[0.01, 0.0], [0.0, 0.01]],
+//!                          "confirmed": true}}]}
 //! ```
+//!
+//! `score` is what `label` was decided on (the tracker's motion score, or the NIS for the
+//! paper's pipeline); `track` is absent without tracking.
 //!
 //! `registration` is absent for the first scan (and whenever registration was not
 //! possible); `nis`, `displacement` and `p_occluded` are `null` for clusters without
@@ -18,7 +24,7 @@ use std::io::Write;
 
 use serde::Serialize;
 
-use crate::result::{FrameResult, Label};
+use crate::result::{FrameResult, Label, TrackState};
 
 /// One line of `detections.jsonl`.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -80,6 +86,10 @@ pub struct ClusterRecord {
     pub displacement: Option<f64>,
     /// Occlusion probability.
     pub p_occluded: Option<f64>,
+    /// The cluster's track (id, velocity over ground and its covariance in the sensor
+    /// frame's axes, confirmed); absent without tracking.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub track: Option<TrackState>,
 }
 
 impl DetectionRecord {
@@ -113,6 +123,7 @@ impl DetectionRecord {
                     nis: c.nis,
                     displacement: c.displacement,
                     p_occluded: c.p_occluded,
+                    track: c.track,
                 })
                 .collect(),
         }
