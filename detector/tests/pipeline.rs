@@ -26,7 +26,7 @@ fn world_with_box(corner: [f64; 2]) -> Vec<Segment> {
 
 #[test]
 fn two_scans_static_walls_and_a_box_moved_by_one_metre() {
-    let mut config = DetectorConfig::default();
+    let mut config = DetectorConfig::paper();
     config.integration.buffer_size = 1;
     config.integration.separation = 1;
     let mut detector = Detector::new(config);
@@ -110,7 +110,7 @@ fn driving_sequence(count: usize) -> (Vec<Scan>, Vec<Pose2>, Vec<[f64; 2]>) {
 #[test]
 fn a_moving_sensor_with_m_4_sees_the_oncoming_box_as_dynamic_and_the_walls_as_static() {
     let (scans, poses, box_centres) = driving_sequence(12);
-    let config = DetectorConfig::default();
+    let config = DetectorConfig::paper();
     let (m, p) = (
         config.integration.buffer_size,
         config.integration.separation,
@@ -153,7 +153,7 @@ fn a_moving_sensor_with_m_4_sees_the_oncoming_box_as_dynamic_and_the_walls_as_st
 #[test]
 fn decisions_at_other_thresholds_recompute_from_the_stored_scores() {
     let (scans, _, _) = driving_sequence(10);
-    let base_config = DetectorConfig::default();
+    let base_config = DetectorConfig::paper();
     let mut detector = Detector::new(base_config.clone());
     let base: Vec<FrameResult> = scans.iter().map(|s| detector.process(s)).collect();
     let occlusion_threshold = base_config.occlusion.threshold;
@@ -195,7 +195,7 @@ fn decisions_at_other_thresholds_recompute_from_the_stored_scores() {
 #[test]
 fn every_associated_cluster_carries_its_scores() {
     let (scans, _, _) = driving_sequence(9);
-    let mut detector = Detector::new(DetectorConfig::default());
+    let mut detector = Detector::new(DetectorConfig::paper());
     let results: Vec<FrameResult> = scans.iter().map(|s| detector.process(s)).collect();
     let last = results.last().unwrap();
     assert!(!last.associations.is_empty());
@@ -208,7 +208,7 @@ fn every_associated_cluster_carries_its_scores() {
         assert_eq!(cluster.label == Label::Unknown, !has_scores);
     }
     // Without occlusion checking the probability is not computed.
-    let mut config = DetectorConfig::default();
+    let mut config = DetectorConfig::paper();
     config.occlusion.enabled = false;
     let mut detector = Detector::new(config);
     let last = scans.iter().map(|s| detector.process(s)).last().unwrap();
@@ -219,7 +219,7 @@ fn every_associated_cluster_carries_its_scores() {
 fn same_input_and_seed_give_bit_identical_output() {
     let (scans, _, _) = driving_sequence(9);
     let run = || {
-        let mut detector = Detector::new(DetectorConfig::default());
+        let mut detector = Detector::new(DetectorConfig::paper());
         scans
             .iter()
             .map(|s| detector.process(s))
@@ -247,7 +247,7 @@ fn an_occluded_false_positive_is_demoted_to_static() {
         w.extend(box_segments([6.0, y], [0.6, 0.6]));
         w
     };
-    let mut config = DetectorConfig::default();
+    let mut config = DetectorConfig::paper();
     config.integration.buffer_size = 1;
     config.integration.separation = 1;
     config.deterministic.threshold = 0.05;
@@ -273,4 +273,51 @@ fn an_occluded_false_positive_is_demoted_to_static() {
         nearest_cluster(&after, [12.0, 0.0]).label_deterministic,
         Label::Dynamic
     );
+}
+
+// The default detector: range-adaptive segmentation and tracking decide the labels.
+
+#[test]
+fn the_default_detector_tracks_the_oncoming_box_as_moving_and_keeps_the_walls_static() {
+    // 10 m/s at 40 Hz for 1 s: the box's track is confirmed and its velocity, seen in the
+    // sensor frame's axes over ground, is the box's -10 m/s along x.
+    let (scans, poses, box_centres) = driving_sequence(40);
+    let mut detector = Detector::new(DetectorConfig::default());
+    let threshold = DetectorConfig::default().decision_threshold();
+    let results: Vec<FrameResult> = scans
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let mut s = s.clone();
+            s.stamp = k as f64 * 0.025;
+            detector.process(&s)
+        })
+        .collect();
+    let k = results.len() - 1;
+    let last = &results[k];
+    let box_in_sensor = poses[k].inverse().transform_point(box_centres[k]);
+    let moving = nearest_cluster(last, box_in_sensor);
+    assert_eq!(moving.label, Label::Dynamic, "{moving:?}");
+    let track = moving.track.expect("the box has a track");
+    assert!(track.confirmed);
+    assert!((track.velocity[0] + 10.0).abs() < 0.5, "{track:?}");
+    assert!(track.velocity[1].abs() < 0.5, "{track:?}");
+    assert!(moving.score.unwrap() > threshold);
+    // Labels follow scores: dynamic exactly when the score exceeds the threshold.
+    for result in &results {
+        for cluster in &result.clusters {
+            match cluster.score {
+                Some(score) => assert_eq!(cluster.label == Label::Dynamic, score > threshold),
+                None => assert_eq!(cluster.label, Label::Unknown),
+            }
+        }
+    }
+    // The walls: never dynamic in any frame.
+    for result in &results {
+        for cluster in &result.clusters {
+            if cluster.mean[1].abs() > 4.0 {
+                assert_ne!(cluster.label, Label::Dynamic, "{cluster:?}");
+            }
+        }
+    }
 }

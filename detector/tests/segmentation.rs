@@ -241,9 +241,9 @@ fn the_adaptive_threshold_follows_the_breakpoint_formula() {
 
 #[test]
 fn a_far_side_on_car_is_one_cluster_with_the_adaptive_rule_and_fragments_without() {
-    // A car 4.5 m long, side-on at 40 m ahead-left, seen by 0.5° beams: consecutive
-    // returns ~0.35 m apart along its side, beyond the paper's fixed 0.3 m.
-    let world = box_segments([-2.25, 40.0], [4.5, 1.8]);
+    // A car 4.5 m long, side-on 39 m ahead, seen by 0.5° beams: consecutive returns
+    // ~0.34 m apart along its side, beyond the paper's fixed 0.3 m; D(39 m) ≈ 0.72 m.
+    let world = box_segments([39.0, -2.25], [1.8, 4.5]);
     let scan = cast_scan(Pose2::IDENTITY, &world, 361, 80.0, 0.0);
     let returns = scan.returns();
     let points: Vec<[f64; 2]> = returns.iter().map(|r| r.point_in_sensor).collect();
