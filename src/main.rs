@@ -811,7 +811,12 @@ fn simulate_cmd(
 fn detector_config(path: Option<&Path>) -> Result<detector::DetectorConfig> {
     match path {
         None => Ok(detector::DetectorConfig::default()),
-        Some(p) if !p.exists() && p.to_str().and_then(detector::DetectorConfig::preset).is_some() => {
+        Some(p)
+            if !p.exists()
+                && p.to_str()
+                    .and_then(detector::DetectorConfig::preset)
+                    .is_some() =>
+        {
             Ok(p.to_str()
                 .and_then(detector::DetectorConfig::preset)
                 .unwrap_or_default())

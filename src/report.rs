@@ -321,13 +321,40 @@ pub fn summary_markdown(r: &Report) -> String {
             s,
             "## This detector beside the paper's pipeline (`--config paper`)\n"
         );
-        let _ = writeln!(s, "| | this run P | paper preset P | this run D | paper preset D |");
+        let _ = writeln!(
+            s,
+            "| | this run P | paper preset P | this run D | paper preset D |"
+        );
         let _ = writeln!(s, "|---|---|---|---|---|");
         let rows = [
-            ("TPR %", pct(r.probabilistic.rates.tpr), pct(paper.probabilistic.rates.tpr), pct(r.deterministic.rates.tpr), pct(paper.deterministic.rates.tpr)),
-            ("FPR %", pct(r.probabilistic.rates.fpr), pct(paper.probabilistic.rates.fpr), pct(r.deterministic.rates.fpr), pct(paper.deterministic.rates.fpr)),
-            ("AUC", num(r.probabilistic.auc), num(paper.probabilistic.auc), num(r.deterministic.auc), num(paper.deterministic.auc)),
-            ("registration p95 (m)", num(r.registration.translation_error.p95), num(paper.registration.translation_error.p95), String::new(), String::new()),
+            (
+                "TPR %",
+                pct(r.probabilistic.rates.tpr),
+                pct(paper.probabilistic.rates.tpr),
+                pct(r.deterministic.rates.tpr),
+                pct(paper.deterministic.rates.tpr),
+            ),
+            (
+                "FPR %",
+                pct(r.probabilistic.rates.fpr),
+                pct(paper.probabilistic.rates.fpr),
+                pct(r.deterministic.rates.fpr),
+                pct(paper.deterministic.rates.fpr),
+            ),
+            (
+                "AUC",
+                num(r.probabilistic.auc),
+                num(paper.probabilistic.auc),
+                num(r.deterministic.auc),
+                num(paper.deterministic.auc),
+            ),
+            (
+                "registration p95 (m)",
+                num(r.registration.translation_error.p95),
+                num(paper.registration.translation_error.p95),
+                String::new(),
+                String::new(),
+            ),
         ];
         for (name, a, b, c, d) in rows {
             let _ = writeln!(s, "| {name} | {a} | {b} | {c} | {d} |");

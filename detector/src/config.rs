@@ -58,6 +58,9 @@ pub struct DetectorConfig {
     /// Multi-object tracking with shape-aware motion measurement ([`crate::track`],
     /// beyond the paper).
     pub tracking: TrackingConfig,
+    /// Free-space evidence of motion, weighing the tracker's motion score
+    /// ([`crate::freespace`]).
+    pub free_space: FreeSpaceConfig,
 }
 
 /// The named detector presets ([`DetectorConfig::preset`]).
@@ -154,6 +157,14 @@ impl DetectorConfig {
                     min_overlap: 0.5,
                     degeneracy_ratio: 0.02,
                 },
+            },
+            free_space: FreeSpaceConfig {
+                enabled: false,
+                baselines: vec![4, 12],
+                margin: 0.2,
+                margin_per_metre: 0.01,
+                evidence_rate: 0.3,
+                min_evidence: 0.2,
             },
         }
     }
@@ -476,6 +487,42 @@ impl Default for OcclusionConfig {
             range_margin: 0.3,
             threshold: 0.5,
             seed: 0,
+        }
+    }
+}
+
+/// Free-space evidence of motion ([`crate::freespace`]): the tracker's motion score is
+/// weighed by how often a track's points appeared in space that earlier rays crossed, or
+/// vacated space that the current rays cross. Beyond the paper; off in
+/// [`DetectorConfig::paper`] (and without tracking).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FreeSpaceConfig {
+    /// Weigh the motion score by the evidence (default true).
+    pub enabled: bool,
+    /// Test against the scans this many scans back (each ≥ 1; default 4 and 12).
+    pub baselines: Vec<usize>,
+    /// A ray crossed a point when it returned beyond it by more than this plus
+    /// `margin_per_metre` times the point's range, metres (default 0.2).
+    pub margin: f64,
+    /// Growth of the margin with range, metres per metre (default 0.01).
+    pub margin_per_metre: f64,
+    /// Rate of the running mean of a track's violation fractions, in (0, 1] (default 0.3).
+    pub evidence_rate: f64,
+    /// Evidence at which the motion score counts in full; below it the score is scaled
+    /// down in proportion (default 0.2).
+    pub min_evidence: f64,
+}
+
+impl Default for FreeSpaceConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            baselines: vec![4, 12],
+            margin: 0.2,
+            margin_per_metre: 0.01,
+            evidence_rate: 0.3,
+            min_evidence: 0.2,
         }
     }
 }
@@ -815,6 +862,25 @@ impl DetectorConfig {
                 reason: "must be a probability in [0, 1]",
             });
         }
+        let free_space = &self.free_space;
+        if free_space.baselines.is_empty() || free_space.baselines.iter().any(|&b| b == 0 || b > 64)
+        {
+            return Err(ConfigError::Invalid {
+                field: "free_space.baselines",
+                value: format!("{:?}", free_space.baselines),
+                reason: "must be a non-empty list of scan counts from 1 to 64",
+            });
+        }
+        non_negative("free_space.margin", free_space.margin)?;
+        non_negative("free_space.margin_per_metre", free_space.margin_per_metre)?;
+        if !(free_space.evidence_rate > 0.0 && free_space.evidence_rate <= 1.0) {
+            return Err(ConfigError::Invalid {
+                field: "free_space.evidence_rate",
+                value: free_space.evidence_rate.to_string(),
+                reason: "must be in (0, 1]",
+            });
+        }
+        non_negative("free_space.min_evidence", free_space.min_evidence)?;
         let tracking = &self.tracking;
         positive("tracking.acceleration_sigma", tracking.acceleration_sigma)?;
         positive(

@@ -47,6 +47,7 @@
 pub mod assignment;
 pub mod associate;
 pub mod config;
+pub mod freespace;
 pub mod gate;
 pub mod gaussian;
 pub mod integrate;

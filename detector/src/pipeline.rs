@@ -15,19 +15,22 @@
 //! `nis`, `displacement` and `p_occluded` are stored for every associated cluster, so the
 //! decision at any other threshold can be recomputed from one pass.
 
+use std::collections::BTreeMap;
+
 use nalgebra::Vector2;
 
 use crate::associate::mutual_nearest_neighbours;
 use crate::config::InitialGuess;
+use crate::freespace::{FreeSpace, ScanRays, weighted_score};
 use crate::gate;
 use crate::gaussian::{Gaussian2, mixture_moments, return_covariance};
 use crate::integrate::{BufferedScan, MergedPoints, ScanBuffer, WindowClusters, structure_size};
 use crate::occlude::pair_occlusion_probabilities;
 use crate::register::{ReferenceScan, register_with_prior};
 use crate::result::{Association, Cluster, Label, TrackState};
-use crate::track::{Observation, ScanVisibility, Tracker};
 use crate::scan::Pose2;
 use crate::segment::{Breakpoint, adaptive_clusters, euclidean_clusters};
+use crate::track::{Observation, ScanVisibility, Tracker};
 use crate::{DetectorConfig, FrameResult, Scan};
 
 /// The motion detector: feed it scans in time order.
@@ -40,6 +43,7 @@ pub struct Detector {
     /// composing the registration chain.
     world_from_sensor: Pose2,
     tracker: Tracker,
+    free_space: FreeSpace,
 }
 
 /// Running RMS of how far registration moved away from its initial guess (translation plus
@@ -89,6 +93,7 @@ impl Detector {
             frame: 0,
             prior_error: PriorError::default(),
             world_from_sensor: Pose2::IDENTITY,
+            free_space: FreeSpace::default(),
         }
     }
 
@@ -113,6 +118,7 @@ impl Detector {
         self.prior_error = PriorError::default();
         self.world_from_sensor = Pose2::IDENTITY;
         self.tracker.reset();
+        self.free_space.reset();
     }
 
     /// Processes the next scan and returns the frame's result.
@@ -311,7 +317,15 @@ impl Detector {
         );
         let reports = self.tracker.update(scan.stamp, &observations, &visibility);
         let sensor_from_world = world_from_sensor.inverse();
-        for (cluster, observation) in clusters.iter_mut().zip(observation_of_cluster) {
+        let free_space_config = &self.config.free_space;
+        let current_rays = ScanRays::new(scan, &world_from_sensor);
+        let threshold = self.tracker.motion_threshold();
+        let mut points_by_track = BTreeMap::new();
+        for ((cluster, observation), points) in clusters
+            .iter_mut()
+            .zip(observation_of_cluster)
+            .zip(points_in_world)
+        {
             let report = observation.and_then(|o| reports.get(o).copied().flatten());
             let Some(report) = report else {
                 cluster.score = None;
@@ -327,9 +341,24 @@ impl Detector {
                 ),
                 confirmed: report.confirmed,
             });
+            let score = if free_space_config.enabled {
+                let fraction = self.free_space.violation_fraction(
+                    Some(report.track_id),
+                    &points,
+                    &current_rays,
+                    free_space_config,
+                );
+                let evidence =
+                    self.free_space
+                        .update_evidence(report.track_id, fraction, free_space_config);
+                weighted_score(report.motion_score, evidence, free_space_config)
+            } else {
+                report.motion_score
+            };
+            points_by_track.insert(report.track_id, points);
             if report.confirmed {
-                cluster.score = Some(report.motion_score);
-                cluster.label = if report.moving {
+                cluster.score = Some(score);
+                cluster.label = if score > threshold {
                     Label::Dynamic
                 } else {
                     Label::Static
@@ -338,6 +367,15 @@ impl Detector {
                 cluster.score = None;
                 cluster.label = Label::Unknown;
             }
+        }
+        if free_space_config.enabled {
+            let tracker = &self.tracker;
+            self.free_space.finish_frame(
+                current_rays,
+                points_by_track,
+                |id| tracker.track(id).is_some(),
+                free_space_config,
+            );
         }
     }
 
@@ -450,7 +488,9 @@ impl Detector {
 /// `R C Rᵀ` for the rotation of `a_from_b` and a covariance `C` in frame `b`.
 fn rotate_covariance(a_from_b: &Pose2, c: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
     let rotation = a_from_b.rotation_matrix();
-    let rotated = rotation * nalgebra::Matrix2::new(c[0][0], c[0][1], c[1][0], c[1][1]) * rotation.transpose();
+    let rotated = rotation
+        * nalgebra::Matrix2::new(c[0][0], c[0][1], c[1][0], c[1][1])
+        * rotation.transpose();
     [
         [rotated[(0, 0)], rotated[(0, 1)]],
         [rotated[(1, 0)], rotated[(1, 1)]],

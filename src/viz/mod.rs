@@ -615,7 +615,9 @@ impl Recorder {
             return false;
         };
         cluster.label == Label::Static
-            && cluster.score.is_some_and(|score| score > self.nis_threshold)
+            && cluster
+                .score
+                .is_some_and(|score| score > self.nis_threshold)
             && cluster.p_occluded.is_some_and(|p| p > threshold)
     }
 
