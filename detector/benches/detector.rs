@@ -16,6 +16,7 @@ use detector::config::{IcpMethod, InitialGuess, RegistrationConfig};
 use detector::register::{ReferenceScan, register};
 use detector::result::PointRef;
 use detector::segment::euclidean_clusters;
+use detector::track::{Observation, Tracker, Visibility};
 use detector::{Detector, DetectorConfig, Pose2, Scan};
 use synthetic::{box_segments, cast_scan, street_with_buildings};
 
@@ -94,6 +95,14 @@ fn frames_per_second(name: &str, scans: &[Scan], config: DetectorConfig, repeats
 }
 
 fn main() {
+    if std::env::var_os("TRACKER_ONLY").is_some() {
+        let mut no_shape = detector::config::TrackingConfig::default();
+        no_shape.shape.enabled = false;
+        tracker_updates("defaults", detector::config::TrackingConfig::default());
+        tracker_updates("centroid only", no_shape);
+        shape_costs();
+        return;
+    }
     let scans = urban_scans(300);
     let points: Vec<Vec<[f64; 2]>> = scans
         .iter()
@@ -159,6 +168,19 @@ fn main() {
         );
     }
 
+    let mut no_shape = detector::config::TrackingConfig::default();
+    no_shape.shape.enabled = false;
+    let mut small = detector::config::TrackingConfig::default();
+    small.shape.max_points = 8;
+    small.shape.normal_points = 24;
+    for (name, config) in [
+        ("defaults", detector::config::TrackingConfig::default()),
+        ("centroid only", no_shape),
+        ("8 points, 24 for normals", small),
+    ] {
+        tracker_updates(name, config);
+    }
+
     // Clustering a merged window of 4 scans.
     let mut merged = Vec::new();
     let mut keys = Vec::new();
@@ -186,4 +208,107 @@ fn main() {
         1e3 * elapsed / repeats as f64,
         count / repeats
     );
+}
+
+/// The tracker alone: 50 tracks × 50 observations per frame (25 walkers of 9 points, 25
+/// cars of 64 points, on a grid 4 m apart, all moving), µs per update.
+fn tracker_updates(name: &str, config: detector::config::TrackingConfig) {
+    let frames = 400usize;
+    let dt = 1.0 / SCAN_RATE;
+    let clusters: Vec<Vec<(Vec<[f64; 2]>, [f64; 2], [[f64; 2]; 2])>> = (0..frames)
+        .map(|k| {
+            let t = k as f64 * dt;
+            (0..50usize)
+                .map(|i| {
+                    let (row, col) = ((i / 10) as f64, (i % 10) as f64);
+                    let centre = [-30.0 + 6.0 * col + 1.2 * t, 5.0 + 6.0 * row];
+                    let points: Vec<[f64; 2]> = if i % 2 == 0 {
+                        (0..9)
+                            .map(|j| {
+                                let a = -std::f64::consts::FRAC_PI_2 + (j as f64 - 4.0) * 0.3;
+                                [centre[0] + 0.25 * a.cos(), centre[1] + 0.25 * a.sin()]
+                            })
+                            .collect()
+                    } else {
+                        let mut p: Vec<[f64; 2]> = (0..=45)
+                            .map(|j| [centre[0] - 2.25 + 0.1 * j as f64, centre[1] - 0.9])
+                            .collect();
+                        p.extend(
+                            (1..=18).map(|j| [centre[0] - 2.25, centre[1] - 0.9 + 0.1 * j as f64]),
+                        );
+                        p
+                    };
+                    let n = points.len() as f64;
+                    let mean = points
+                        .iter()
+                        .fold([0.0, 0.0], |m, p| [m[0] + p[0] / n, m[1] + p[1] / n]);
+                    let mut cov = [[1e-4, 0.0], [0.0, 1e-4]];
+                    for p in &points {
+                        let d = [p[0] - mean[0], p[1] - mean[1]];
+                        cov[0][0] += d[0] * d[0] / n;
+                        cov[0][1] += d[0] * d[1] / n;
+                        cov[1][0] += d[0] * d[1] / n;
+                        cov[1][1] += d[1] * d[1] / n;
+                    }
+                    (points, mean, cov)
+                })
+                .collect()
+        })
+        .collect();
+    let visible = |_: [f64; 2]| Visibility::Visible;
+    let mut tracker = Tracker::new(config);
+    let mut moving = 0usize;
+    let cpu_start = thread_cpu_seconds();
+    for (k, frame) in clusters.iter().enumerate() {
+        let observations: Vec<Observation> = frame
+            .iter()
+            .map(|(points, mean, cov)| Observation {
+                mean_in_world: *mean,
+                cov_in_world: *cov,
+                points_in_world: points,
+                size: points.len(),
+            })
+            .collect();
+        let reports = tracker.update(k as f64 * dt, black_box(&observations), &visible);
+        moving += reports.iter().flatten().filter(|r| r.moving).count();
+    }
+    let elapsed = thread_cpu_seconds() - cpu_start;
+    println!(
+        "tracker, 50 tracks x 50 observations, {name:<24} {:>8.1} µs/update (CPU) ({} tracks, {:.1} moving/frame)",
+        1e6 * elapsed / frames as f64,
+        tracker.tracks().len(),
+        moving as f64 / frames as f64
+    );
+}
+
+/// Cost of one template and one alignment for a car-sized cluster (64 points).
+fn shape_costs() {
+    use detector::shape::{ShapeTemplate, align_translation};
+    let config = detector::config::ShapeConfig::default();
+    let car = |x: f64| {
+        let mut p: Vec<[f64; 2]> = (0..=45).map(|j| [x - 2.25 + 0.1 * j as f64, 5.0]).collect();
+        p.extend((1..=18).map(|j| [x - 2.25, 5.0 + 0.1 * j as f64]));
+        p
+    };
+    let (a, b) = (car(0.0), car(0.05));
+    let repeats = 2000;
+    let start = Instant::now();
+    let mut n = 0;
+    for _ in 0..repeats {
+        n += ShapeTemplate::new(black_box(&a), &config).len();
+    }
+    let template_us = 1e6 * start.elapsed().as_secs_f64() / f64::from(repeats);
+    let template = ShapeTemplate::new(&a, &config);
+    let start = Instant::now();
+    for _ in 0..repeats {
+        n += align_translation(
+            &template,
+            black_box(&b),
+            nalgebra::Vector2::new(0.04, 0.0),
+            &config,
+        )
+        .map_or(0, |al| al.correspondences);
+    }
+    let align_us = 1e6 * start.elapsed().as_secs_f64() / f64::from(repeats);
+    println!("shape, 64-point car: template {template_us:.2} µs, alignment {align_us:.2} µs ({n})");
 }

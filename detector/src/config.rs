@@ -152,6 +152,9 @@ impl DetectorConfig {
                     min_correspondences: 3,
                     min_overlap: 0.5,
                     degeneracy_ratio: 0.02,
+                    ends: true,
+                    end_probe: 0.3,
+                    end_sigma: 0.1,
                 },
             },
         }
@@ -590,6 +593,18 @@ pub struct ShapeConfig {
     /// A direction whose information (eigenvalue of the Gauss–Newton Hessian) is below
     /// this fraction of the largest is unconstrained (default 0.02): along a straight wall.
     pub degeneracy_ratio: f64,
+    /// Along an unconstrained direction, measure the displacement of the object's *true
+    /// ends* (default true): an end of an elongated observation is true when the scan
+    /// sees free space just beyond it ([`crate::track::VisibilityQuery::is_free`]), so
+    /// a side-on car or a bus whose both ends are in view is measured along its length,
+    /// while a wall cut by the range limit, the field of view or an occluder is not.
+    pub ends: bool,
+    /// The free-space probe lies this far beyond an end, along the object's axis, metres
+    /// (default 0.3).
+    pub end_probe: f64,
+    /// Standard deviation of an end's position, metres (default 0.1); the point spacing
+    /// along the axis is added.
+    pub end_sigma: f64,
 }
 
 impl Default for ShapeConfig {
@@ -606,6 +621,9 @@ impl Default for ShapeConfig {
             min_correspondences: 3,
             min_overlap: 0.5,
             degeneracy_ratio: 0.02,
+            ends: true,
+            end_probe: 0.3,
+            end_sigma: 0.1,
         }
     }
 }
@@ -845,6 +863,8 @@ impl DetectorConfig {
             });
         }
         probability_open("tracking.shape.degeneracy_ratio", shape.degeneracy_ratio)?;
+        positive("tracking.shape.end_probe", shape.end_probe)?;
+        positive("tracking.shape.end_sigma", shape.end_sigma)?;
         Ok(())
     }
 }

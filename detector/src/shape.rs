@@ -66,6 +66,62 @@ pub struct Alignment {
     pub constrained_directions: usize,
 }
 
+/// What the neighbourhood of a template point looks like.
+enum Neighbourhood {
+    /// Fewer than three points (the point included).
+    Sparse,
+    /// A line, with its unit normal.
+    Line(Vector2<f64>),
+    /// Not a line (a corner, a blob).
+    Blob,
+}
+
+/// The scatter of the `support` points within `radius` of `point` (the point itself
+/// included), classified.
+fn neighbourhood_normal(
+    point: [f64; 2],
+    support: &[[f64; 2]],
+    radius: f64,
+    config: &ShapeConfig,
+) -> Neighbourhood {
+    let radius_sq = radius * radius;
+    let (mut count, mut sx, mut sy, mut sxx, mut sxy, mut syy) = (1usize, 0.0, 0.0, 0.0, 0.0, 0.0);
+    for other in support {
+        let dx = other[0] - point[0];
+        if dx.abs() > radius {
+            continue;
+        }
+        let dy = other[1] - point[1];
+        let distance_sq = dx * dx + dy * dy;
+        if distance_sq > radius_sq || distance_sq == 0.0 {
+            continue; // too far, or the point itself (already counted)
+        }
+        count += 1;
+        sx += dx;
+        sy += dy;
+        sxx += dx * dx;
+        sxy += dx * dy;
+        syy += dy * dy;
+    }
+    if count < 3 {
+        return Neighbourhood::Sparse;
+    }
+    let n = count as f64;
+    let (mx, my) = (sx / n, sy / n);
+    let scatter = Matrix2::new(
+        sxx / n - mx * mx,
+        sxy / n - mx * my,
+        sxy / n - mx * my,
+        syy / n - my * my,
+    );
+    let ([large, small], [_, minor]) = symmetric_eigen2(&scatter);
+    if large > 0.0 && small <= config.line_ratio * large {
+        Neighbourhood::Line(minor)
+    } else {
+        Neighbourhood::Blob
+    }
+}
+
 impl Alignment {
     /// The information matrix of the displacement, `Σᵢ uᵢuᵢᵀ / σᵢ²` over the constrained
     /// axes, m⁻² (singular along a wall).
@@ -78,10 +134,68 @@ impl Alignment {
     }
 }
 
+/// The extent of an elongated point set along its principal axis: the *ends* whose
+/// displacement measures motion along a straight object.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ends {
+    /// Unit principal axis (the major axis of the points' scatter), world frame.
+    pub axis: Vector2<f64>,
+    /// Smallest projection of a point on `axis`, metres.
+    pub low: f64,
+    /// Largest projection of a point on `axis`, metres.
+    pub high: f64,
+    /// Mean spacing of the points along `axis`, metres.
+    pub spacing: f64,
+}
+
+impl Ends {
+    /// The extent of `points_in_world` along `axis`; `None` for fewer than two finite
+    /// points.
+    pub fn along(points_in_world: &[[f64; 2]], axis: Vector2<f64>) -> Option<Ends> {
+        let mut low = f64::INFINITY;
+        let mut high = f64::NEG_INFINITY;
+        let mut count = 0usize;
+        for p in points_in_world {
+            let projection = axis.x * p[0] + axis.y * p[1];
+            if projection.is_finite() {
+                low = low.min(projection);
+                high = high.max(projection);
+                count += 1;
+            }
+        }
+        (count >= 2).then(|| Ends {
+            axis,
+            low,
+            high,
+            spacing: (high - low) / (count - 1) as f64,
+        })
+    }
+
+    /// The extent along the major axis of `cov` (the points' eq. 2 covariance) when the
+    /// points are elongated (eigenvalue ratio below `line_ratio`²).
+    pub fn of_elongated(
+        points_in_world: &[[f64; 2]],
+        cov: &Matrix2<f64>,
+        line_ratio: f64,
+    ) -> Option<Ends> {
+        let ([large, small], [major, _]) = symmetric_eigen2(cov);
+        if !(large > 0.0 && small < line_ratio * line_ratio * large) {
+            return None;
+        }
+        Ends::along(points_in_world, major)
+    }
+
+    /// The point of the axis line through `through` (a point of the object) at
+    /// projection `value`.
+    pub fn point_at(&self, value: f64, through: Vector2<f64>) -> Vector2<f64> {
+        through + self.axis * (value - self.axis.dot(&through))
+    }
+}
+
 /// Indices of at most `count` elements of `0..len`, evenly spread, in increasing order.
 fn even_subsample(len: usize, count: usize) -> impl Iterator<Item = usize> {
     let take = len.min(count);
-    (0..take).map(move |k| if take == 0 { 0 } else { k * len / take })
+    (0..take).map(move |k| (k * len).checked_div(take).unwrap_or(0))
 }
 
 /// Eigen-decomposition of a symmetric 2×2 matrix: eigenvalues (larger first) and unit
@@ -108,43 +222,34 @@ impl ShapeTemplate {
     /// through its neighbours within `config.normal_radius` among (at most
     /// `config.normal_points` of) all the points. Non-finite points are skipped.
     pub fn new(points_in_world: &[[f64; 2]], config: &ShapeConfig) -> ShapeTemplate {
-        let finite: Vec<Vector2<f64>> = points_in_world
-            .iter()
-            .filter(|p| p[0].is_finite() && p[1].is_finite())
-            .map(|p| Vector2::new(p[0], p[1]))
+        let finite = |p: &[f64; 2]| p[0].is_finite() && p[1].is_finite();
+        let len = points_in_world.len();
+        let support: Vec<[f64; 2]> = even_subsample(len, config.normal_points)
+            .filter_map(|i| points_in_world.get(i).copied())
+            .filter(finite)
             .collect();
-        let support: Vec<Vector2<f64>> = even_subsample(finite.len(), config.normal_points)
-            .filter_map(|i| finite.get(i).copied())
-            .collect();
-        let radius_sq = config.normal_radius * config.normal_radius;
-        let mut points = Vec::new();
-        let mut normals = Vec::new();
-        for index in even_subsample(finite.len(), config.max_points) {
-            let Some(&point) = finite.get(index) else {
+        let take = len.min(config.max_points);
+        let mut points = Vec::with_capacity(take);
+        let mut normals = Vec::with_capacity(take);
+        for index in even_subsample(len, config.max_points) {
+            let Some(&point) = points_in_world.get(index).filter(|p| finite(p)) else {
                 continue;
             };
-            // Scatter of the neighbourhood (the point itself included).
-            let mut count = 0usize;
-            let mut sum = Vector2::zeros();
-            let mut sum_sq = Matrix2::zeros();
-            for other in support.iter().chain(std::iter::once(&point)) {
-                let offset = other - point;
-                if offset.norm_squared() <= radius_sq {
-                    count += 1;
-                    sum += offset;
-                    sum_sq += offset * offset.transpose();
+            // A sparse neighbourhood (far returns) is searched again three times wider:
+            // a point of a line must not fall back to point-to-point (its nearest
+            // neighbour changes with the sampling, and would fake a slide as motion).
+            let normal = match neighbourhood_normal(point, &support, config.normal_radius, config) {
+                Neighbourhood::Sparse => {
+                    match neighbourhood_normal(point, &support, 3.0 * config.normal_radius, config)
+                    {
+                        Neighbourhood::Line(normal) => Some(normal),
+                        Neighbourhood::Blob | Neighbourhood::Sparse => None,
+                    }
                 }
-            }
-            let normal = if count >= 3 {
-                let n = count as f64;
-                let mean = sum / n;
-                let scatter = sum_sq / n - mean * mean.transpose();
-                let ([large, small], [_, minor]) = symmetric_eigen2(&scatter);
-                (large > 0.0 && small <= config.line_ratio * large).then_some(minor)
-            } else {
-                None
+                Neighbourhood::Line(normal) => Some(normal),
+                Neighbourhood::Blob => None,
             };
-            points.push(point);
+            points.push(Vector2::new(point[0], point[1]));
             normals.push(normal);
         }
         ShapeTemplate { points, normals }

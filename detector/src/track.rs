@@ -15,7 +15,13 @@
 //! points aligned to the track's previous points, with the covariance of that alignment.
 //! The centroid of the visible points (eq. 2, with its covariance) is the fallback when an
 //! alignment is not possible. Both are position measurements `z = r + d` (the reference
-//! point of the previous snapshot plus the measured displacement).
+//! point of the previous snapshot plus the measured displacement). An alignment measures
+//! only the directions the shape constrains (scalar updates along the Hessian's axes);
+//! along the unconstrained axis of a straight object (a wall, a side-on bus) the filter
+//! is frozen (a Schmidt "consider" update), unless both snapshots saw a **true end**
+//! there (free space just beyond it, [`VisibilityQuery::is_free`]): then the ends'
+//! displacement measures the motion along the object. A wall cut by the range limit, the
+//! field of view or an occluder has no true end and stays unmeasured along its length.
 //!
 //! **Association.** Each track predicts where the centroid of its next observation will be
 //! (its predicted reference point plus the last centroid's offset from it). The squared
@@ -45,7 +51,7 @@ use nalgebra::{Matrix2, Matrix4, Matrix4x2, Vector2, Vector4};
 use crate::assignment::gated_assignment;
 use crate::config::TrackingConfig;
 use crate::scan::{Pose2, Scan};
-use crate::shape::{ShapeTemplate, align_translation, symmetric_eigen2};
+use crate::shape::{Ends, ShapeTemplate, align_translation, symmetric_eigen2};
 
 /// The constant-velocity Kalman filter of one track: state `(x, y, vx, vy)` (metres,
 /// m/s, world frame) and its 4×4 covariance.
@@ -230,6 +236,15 @@ pub enum Visibility {
 pub trait VisibilityQuery {
     /// The visibility of `point_in_world` (metres, world frame) in the current scan.
     fn visibility(&self, point_in_world: [f64; 2]) -> Visibility;
+
+    /// Whether the scan saw *through* `point_in_world`: in view and range, and the
+    /// returns along its bearing are farther (or absent). Used to tell an object's true
+    /// ends from ends cut by occlusion, range or field of view. The default, `false`
+    /// (never known), disables the end measurement ([`crate::config::ShapeConfig::ends`]).
+    fn is_free(&self, point_in_world: [f64; 2]) -> bool {
+        let _ = point_in_world;
+        false
+    }
 }
 
 impl<F: Fn([f64; 2]) -> Visibility> VisibilityQuery for F {
@@ -264,41 +279,64 @@ impl<'a> ScanVisibility<'a> {
     }
 }
 
-impl VisibilityQuery for ScanVisibility<'_> {
-    fn visibility(&self, point_in_world: [f64; 2]) -> Visibility {
+impl ScanVisibility<'_> {
+    /// The point's range (sensor frame) and the valid ranges of its beam and of its
+    /// `beams` neighbours (`None` for a beam without a valid return); `None` outside the
+    /// field of view.
+    fn beams_of(&self, point_in_world: [f64; 2]) -> Option<(f64, Vec<Option<f64>>)> {
         let scan = self.scan;
         let [x, y] = self.sensor_from_world.transform_point(point_in_world);
         let range = x.hypot(y);
         let bearing = y.atan2(x);
         let increment = scan.angle_increment;
         if !(range.is_finite() && increment.is_finite() && increment != 0.0) {
-            return Visibility::OutOfView;
+            return None;
         }
         let count = scan.ranges.len() as f64;
         let beam = [0.0, std::f64::consts::TAU, -std::f64::consts::TAU]
             .iter()
             .map(|turn| ((bearing + turn - scan.angle_min) / increment).round())
-            .find(|index| *index >= 0.0 && *index < count);
-        let Some(beam) = beam else {
+            .find(|index| *index >= 0.0 && *index < count)? as i64;
+        let spread = i64::from(self.beams);
+        let ranges = (beam - spread..=beam + spread)
+            .filter_map(|index| usize::try_from(index).ok())
+            .filter_map(|index| scan.ranges.get(index))
+            .map(|&measured| scan.is_valid_range(measured).then_some(f64::from(measured)))
+            .collect();
+        Some((range, ranges))
+    }
+
+    fn within_range(&self, range: f64) -> bool {
+        !(self.scan.range_max.is_finite() && range > self.scan.range_max)
+    }
+}
+
+impl VisibilityQuery for ScanVisibility<'_> {
+    fn visibility(&self, point_in_world: [f64; 2]) -> Visibility {
+        let Some((range, ranges)) = self.beams_of(point_in_world) else {
             return Visibility::OutOfView;
         };
-        let beam = beam as i64;
-        let spread = i64::from(self.beams);
-        let occluded = (beam - spread..=beam + spread).any(|index| {
-            usize::try_from(index)
-                .ok()
-                .and_then(|index| scan.ranges.get(index))
-                .is_some_and(|&measured| {
-                    scan.is_valid_range(measured) && f64::from(measured) + self.margin < range
-                })
-        });
+        let occluded = ranges
+            .iter()
+            .flatten()
+            .any(|measured| measured + self.margin < range);
         if occluded {
             Visibility::Occluded
-        } else if scan.range_max.is_finite() && range > scan.range_max {
+        } else if !self.within_range(range) {
             Visibility::OutOfView
         } else {
             Visibility::Visible
         }
+    }
+
+    fn is_free(&self, point_in_world: [f64; 2]) -> bool {
+        let Some((range, ranges)) = self.beams_of(point_in_world) else {
+            return false;
+        };
+        self.within_range(range)
+            && ranges
+                .iter()
+                .all(|measured| measured.is_none_or(|m| m > range + self.margin))
     }
 }
 
@@ -366,6 +404,55 @@ struct ShapeSnapshot {
     reference: Vector2<f64>,
     centroid: Vector2<f64>,
     template: ShapeTemplate,
+    /// The observation's extent along its axis when elongated, with whether each end
+    /// (low, high) was a true end.
+    ends: Option<(Ends, [bool; 2])>,
+}
+
+/// The ends of an elongated observation (along `axis`, or its own major axis) and whether
+/// the scan saw free space just beyond each.
+fn observed_ends<V: VisibilityQuery + ?Sized>(
+    observation: &Observation<'_>,
+    axis: Option<Vector2<f64>>,
+    config: &TrackingConfig,
+    visibility: &V,
+) -> Option<(Ends, [bool; 2])> {
+    if !config.shape.ends {
+        return None;
+    }
+    let ends = match axis {
+        Some(axis) => Ends::along(observation.points_in_world, axis)?,
+        None => Ends::of_elongated(
+            observation.points_in_world,
+            &observation.cov(),
+            config.shape.line_ratio,
+        )?,
+    };
+    let through = observation.mean();
+    let probe = config.shape.end_probe;
+    let low = ends.point_at(ends.low - probe, through);
+    let high = ends.point_at(ends.high + probe, through);
+    Some((
+        ends,
+        [
+            visibility.is_free([low.x, low.y]),
+            visibility.is_free([high.x, high.y]),
+        ],
+    ))
+}
+
+fn new_shape_snapshot<V: VisibilityQuery + ?Sized>(
+    reference: Vector2<f64>,
+    observation: &Observation<'_>,
+    config: &TrackingConfig,
+    visibility: &V,
+) -> ShapeSnapshot {
+    ShapeSnapshot {
+        reference,
+        centroid: observation.mean(),
+        template: ShapeTemplate::new(observation.points_in_world, &config.shape),
+        ends: observed_ends(observation, None, config, visibility),
+    }
 }
 
 /// One tracked object.
@@ -665,7 +752,7 @@ impl Tracker {
                 .iter()
                 .find(|p| p.0 == t && p.1 == o)
                 .map_or(0.0, |p| p.2);
-            let measurement = correct(track, observation, stamp, config);
+            let measurement = correct(track, observation, stamp, config, visibility);
             if let Some(flag) = track_assigned.get_mut(t) {
                 *flag = true;
             }
@@ -714,7 +801,7 @@ impl Tracker {
             {
                 continue;
             }
-            let track = birth(self.next_id, observation, stamp, config);
+            let track = birth(self.next_id, observation, stamp, config, visibility);
             self.next_id = self.next_id.saturating_add(1);
             if let Some(slot) = reports.get_mut(o) {
                 *slot = Some(report(
@@ -821,7 +908,13 @@ fn report(
     }
 }
 
-fn birth(id: u64, observation: &Observation<'_>, stamp: f64, config: &TrackingConfig) -> Track {
+fn birth<V: VisibilityQuery + ?Sized>(
+    id: u64,
+    observation: &Observation<'_>,
+    stamp: f64,
+    config: &TrackingConfig,
+    visibility: &V,
+) -> Track {
     let mean = observation.mean();
     let floor_sq = config.min_measurement_sigma * config.min_measurement_sigma;
     let position_cov =
@@ -833,12 +926,9 @@ fn birth(id: u64, observation: &Observation<'_>, stamp: f64, config: &TrackingCo
         .copy_from(&position_cov);
     covariance[(2, 2)] = velocity_var;
     covariance[(3, 3)] = velocity_var;
-    let shape =
-        (observation.points_in_world.len() >= config.shape.min_points).then(|| ShapeSnapshot {
-            reference: mean,
-            centroid: mean,
-            template: ShapeTemplate::new(observation.points_in_world, &config.shape),
-        });
+    let shape = (config.shape.enabled
+        && observation.points_in_world.len() >= config.shape.min_points)
+        .then(|| new_shape_snapshot(mean, observation, config, visibility));
     let mut track = Track {
         id,
         status: TrackStatus::Tentative,
@@ -869,11 +959,12 @@ fn birth(id: u64, observation: &Observation<'_>, stamp: f64, config: &TrackingCo
 
 /// The Kalman update of `track` with `observation`: shape-aware displacement when the
 /// alignment succeeds, else the centroid's.
-fn correct(
+fn correct<V: VisibilityQuery + ?Sized>(
     track: &mut Track,
     observation: &Observation<'_>,
     stamp: f64,
     config: &TrackingConfig,
+    visibility: &V,
 ) -> Measurement {
     let inflation = config.measurement_inflation;
     let mean = observation.mean();
@@ -893,14 +984,19 @@ fn correct(
                 initial,
                 &config.shape,
             )?;
-            Some((shape.reference + alignment.displacement, alignment))
+            Some((
+                shape.reference + alignment.displacement,
+                alignment,
+                shape.reference,
+                shape.ends,
+            ))
         })
     } else {
         None
     };
     let floor_sq = config.min_measurement_sigma * config.min_measurement_sigma;
     let measurement = match aligned {
-        Some((z, alignment)) => {
+        Some((z, alignment, shape_reference, shape_ends)) => {
             // Only the constrained components are measured (scalar updates along the
             // Hessian's axes), and an unconstrained axis is frozen: nothing is learnt
             // along a wall, not even through the noise in the wall's direction.
@@ -912,6 +1008,34 @@ fn correct(
                         axis.dot(&z),
                         variance * inflation + floor_sq,
                         frozen.as_ref(),
+                    );
+                }
+            }
+            // Along the unconstrained axis: the displacement of the true ends.
+            if let (Some(free), Some((then, then_true))) = (frozen, shape_ends)
+                && then.axis.dot(&free).abs() > 0.99
+                && let Some((now, now_true)) =
+                    observed_ends(observation, Some(then.axis), config, visibility)
+            {
+                let shifts = [
+                    (then_true[0] && now_true[0]).then_some(now.low - then.low),
+                    (then_true[1] && now_true[1]).then_some(now.high - then.high),
+                ];
+                let count = shifts.iter().flatten().count();
+                if count > 0 {
+                    let count = count as f64;
+                    let shift = shifts.iter().flatten().sum::<f64>() / count;
+                    let sigma = config.shape.end_sigma;
+                    let spacing = then.spacing.max(now.spacing);
+                    let variance = 2.0 * (sigma * sigma + spacing * spacing / 12.0) / count
+                        * inflation
+                        + floor_sq;
+                    let axis = then.axis;
+                    let _ = track.filter.update_projected(
+                        &axis,
+                        axis.dot(&shape_reference) + shift,
+                        variance,
+                        None,
                     );
                 }
             }
@@ -933,12 +1057,13 @@ fn correct(
         centroid: mean,
         cov: observation.cov(),
     };
-    if observation.points_in_world.len() >= config.shape.min_points {
-        track.shape = Some(ShapeSnapshot {
+    if config.shape.enabled && observation.points_in_world.len() >= config.shape.min_points {
+        track.shape = Some(new_shape_snapshot(
             reference,
-            centroid: mean,
-            template: ShapeTemplate::new(observation.points_in_world, &config.shape),
-        });
+            observation,
+            config,
+            visibility,
+        ));
     }
     track.hits = track.hits.saturating_add(1);
     track.history |= 1;

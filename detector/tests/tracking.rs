@@ -2,6 +2,9 @@
 //! ([`detector::shape`]) and the Hungarian assignment ([`detector::assignment`]), on
 //! synthetic observations whose truth is known.
 
+mod common;
+
+use common::synthetic::{Segment, box_segments, cast_scan};
 use detector::assignment::{gated_assignment, min_cost_assignment};
 use detector::config::TrackingConfig;
 use detector::gaussian::mixture_moments;
@@ -281,9 +284,9 @@ fn a_constant_velocity_car_is_confirmed_and_its_velocity_converges() {
     assert!(error < 0.15, "velocity {:?}", last.velocity_in_world);
     assert_eq!(last.measurement, Measurement::Shape);
     // The covariance is consistent with the error (within 4σ per axis).
-    for axis in 0..2 {
+    for (axis, truth) in velocity.iter().enumerate() {
         let sigma = last.velocity_covariance[axis][axis].sqrt();
-        assert!((last.velocity_in_world[axis] - velocity[axis]).abs() < 4.0 * sigma + 0.02);
+        assert!((last.velocity_in_world[axis] - truth).abs() < 4.0 * sigma + 0.02);
     }
     assert_eq!(tracker.tracks().len(), 1);
 }
@@ -645,6 +648,91 @@ fn the_centroid_alone_is_pulled_by_the_slide_and_slow_on_cars() {
     assert!(without.is_none_or(|k| k > 2 * with_shape.unwrap()));
 }
 
+/// Clusters of a scan's returns in the world frame: consecutive returns farther apart
+/// than 1 m split (a stand-in for the pipeline's segmentation).
+fn scan_clusters(scan: &Scan, world_from_sensor: &Pose2) -> Vec<Cluster> {
+    let mut clusters: Vec<Vec<[f64; 2]>> = Vec::new();
+    let mut previous: Option<[f64; 2]> = None;
+    for r in scan.returns() {
+        let p = world_from_sensor.transform_point(r.point_in_sensor);
+        match (previous, clusters.last_mut()) {
+            (Some(q), Some(last)) if (p[0] - q[0]).hypot(p[1] - q[1]) < 1.0 => last.push(p),
+            _ => clusters.push(vec![p]),
+        }
+        previous = Some(p);
+    }
+    clusters.into_iter().map(Cluster::new).collect()
+}
+
+/// A 12 m bus passing side-on at 6 m/s, 6 m in front of a stopped sensor, in front of a
+/// wall 20 m away that runs beyond the 40 m range limit; scans ray cast. Returns, per
+/// scan, the bus's report and the wall fragments' reports.
+fn bus_passing(config: TrackingConfig) -> Vec<(f64, TrackReport, Vec<TrackReport>)> {
+    let mut tracker = Tracker::new(config.clone());
+    let world_from_sensor = Pose2::new(0.0, 0.0, std::f64::consts::FRAC_PI_2);
+    let wall = Segment {
+        a: [-100.0, 20.0],
+        b: [100.0, 20.0],
+    };
+    (0..(1.0 * RATE) as usize)
+        .map(|k| {
+            let t = k as f64 * DT;
+            let mut world = box_segments([-6.0 + 6.0 * t, 6.0], [12.0, 2.5]);
+            world.push(wall);
+            let scan = cast_scan(world_from_sensor, &world, 361, 40.0, t);
+            let visibility = ScanVisibility::new(
+                &scan,
+                &world_from_sensor,
+                config.visibility_margin,
+                config.visibility_beams,
+            );
+            let clusters = scan_clusters(&scan, &world_from_sensor);
+            let observations: Vec<_> = clusters.iter().map(Cluster::observation).collect();
+            let reports = tracker.update(t, &observations, &visibility);
+            let mut bus = None;
+            let mut walls = Vec::new();
+            for (cluster, report) in clusters.iter().zip(reports) {
+                let Some(report) = report else { continue };
+                if cluster.mean[1] < 10.0 {
+                    assert!(bus.is_none(), "the bus is one cluster");
+                    bus = Some(report);
+                } else {
+                    walls.push(report);
+                }
+            }
+            (t, bus.unwrap(), walls)
+        })
+        .collect()
+}
+
+#[test]
+fn a_side_on_bus_is_measured_by_its_true_ends_a_cut_wall_is_not() {
+    let frames = bus_passing(TrackingConfig::default());
+    let bus_id = frames[0].1.track_id;
+    let mut moving_from = None;
+    for (t, bus, walls) in &frames {
+        assert_eq!(bus.track_id, bus_id);
+        // Only the long side is in view: the alignment alone says nothing along it.
+        if bus.moving && moving_from.is_none() {
+            moving_from = Some(*t);
+        }
+        for wall in walls {
+            assert!(!wall.moving, "wall fragment moving at t = {t}: {wall:?}");
+        }
+    }
+    let moving_from = moving_from.expect("the bus is called moving");
+    assert!(moving_from < 0.5, "moving from t = {moving_from}");
+    let last = &frames.last().unwrap().1;
+    assert!(
+        last.moving && (last.velocity_in_world[0] - 6.0).abs() < 0.5,
+        "{last:?}"
+    );
+    // The control: without the end measurement the bus's motion along its side is unknown.
+    let mut no_ends = TrackingConfig::default();
+    no_ends.shape.ends = false;
+    assert!(bus_passing(no_ends).iter().all(|(_, bus, _)| !bus.moving));
+}
+
 // ---------------------------------------------------------------------------------------
 // Configuration.
 
@@ -689,6 +777,7 @@ fn disabled_tracking_reports_nothing() {
 
 /// (pairs, cost) of the best assignment by exhaustive search: most pairs, then least cost.
 fn brute_force(costs: &[Option<f64>], rows: usize, cols: usize) -> (usize, f64) {
+    #[allow(clippy::too_many_arguments)]
     fn search(
         row: usize,
         used: &mut Vec<bool>,
@@ -833,15 +922,4 @@ fn fifty_tracks_and_fifty_observations_update_quickly() {
     // Generous: debug-ish test profile on a shared machine (the release figure is in the
     // report).
     assert!(per_update < 5e-3);
-}
-
-#[test]
-fn debug_wall() {
-    let (shaped, _) = wall_and_walker(TrackingConfig::default());
-    for (k, r) in shaped.iter().enumerate().take(40) {
-        eprintln!(
-            "{k} {:?} v {:?} P {:?}",
-            r.measurement, r.velocity_in_world, r.velocity_covariance[0][0]
-        );
-    }
 }
