@@ -256,27 +256,35 @@ fn tracker_updates(name: &str, config: detector::config::TrackingConfig) {
         })
         .collect();
     let visible = |_: [f64; 2]| Visibility::Visible;
-    let mut tracker = Tracker::new(config);
+    // The fastest of five runs (the machine is shared).
+    let mut best = f64::INFINITY;
+    let mut tracks = 0;
     let mut moving = 0usize;
-    let cpu_start = thread_cpu_seconds();
-    for (k, frame) in clusters.iter().enumerate() {
-        let observations: Vec<Observation> = frame
-            .iter()
-            .map(|(points, mean, cov)| Observation {
-                mean_in_world: *mean,
-                cov_in_world: *cov,
-                points_in_world: points,
-                size: points.len(),
-            })
-            .collect();
-        let reports = tracker.update(k as f64 * dt, black_box(&observations), &visible);
-        moving += reports.iter().flatten().filter(|r| r.moving).count();
+    for _ in 0..5 {
+        let mut tracker = Tracker::new(config.clone());
+        moving = 0;
+        let cpu_start = thread_cpu_seconds();
+        for (k, frame) in clusters.iter().enumerate() {
+            let observations: Vec<Observation> = frame
+                .iter()
+                .map(|(points, mean, cov)| Observation {
+                    mean_in_world: *mean,
+                    cov_in_world: *cov,
+                    points_in_world: points,
+                    size: points.len(),
+                })
+                .collect();
+            let reports = tracker.update(k as f64 * dt, black_box(&observations), &visible);
+            moving += reports.iter().flatten().filter(|r| r.moving).count();
+        }
+        best = best.min(thread_cpu_seconds() - cpu_start);
+        tracks = tracker.tracks().len();
     }
-    let elapsed = thread_cpu_seconds() - cpu_start;
+    let elapsed = best;
     println!(
         "tracker, 50 tracks x 50 observations, {name:<24} {:>8.1} µs/update (CPU) ({} tracks, {:.1} moving/frame)",
         1e6 * elapsed / frames as f64,
-        tracker.tracks().len(),
+        tracks,
         moving as f64 / frames as f64
     );
 }

@@ -143,8 +143,8 @@ impl DetectorConfig {
                 shape: ShapeConfig {
                     enabled: true,
                     min_points: 3,
-                    max_points: 16,
-                    normal_points: 64,
+                    max_points: 12,
+                    normal_points: 32,
                     normal_radius: 0.5,
                     line_ratio: 0.1,
                     iterations: 5,
@@ -569,10 +569,10 @@ pub struct ShapeConfig {
     /// Fewer points than this (in the observation or the template): centroid instead.
     pub min_points: usize,
     /// At most this many points (evenly subsampled) take part in the alignment, on each
-    /// side (default 16).
+    /// side (default 12).
     pub max_points: usize,
     /// At most this many of the template's points (evenly subsampled) are searched for the
-    /// neighbours of its normals (default 64).
+    /// neighbours of its normals (default 32).
     pub normal_points: usize,
     /// Neighbours within this radius of a template point fit its tangent line, metres
     /// (default 0.5).
@@ -612,8 +612,8 @@ impl Default for ShapeConfig {
         Self {
             enabled: true,
             min_points: 3,
-            max_points: 16,
-            normal_points: 64,
+            max_points: 12,
+            normal_points: 32,
             normal_radius: 0.5,
             line_ratio: 0.1,
             iterations: 5,

@@ -86,23 +86,23 @@ fn neighbourhood_normal(
 ) -> Neighbourhood {
     let radius_sq = radius * radius;
     let (mut count, mut sx, mut sy, mut sxx, mut sxy, mut syy) = (1usize, 0.0, 0.0, 0.0, 0.0, 0.0);
+    // Branch-free accumulation (the test is unpredictable; this loop is the template's
+    // cost).
+    let mut weight_sum = 0.0;
     for other in support {
         let dx = other[0] - point[0];
-        if dx.abs() > radius {
-            continue;
-        }
         let dy = other[1] - point[1];
         let distance_sq = dx * dx + dy * dy;
-        if distance_sq > radius_sq || distance_sq == 0.0 {
-            continue; // too far, or the point itself (already counted)
-        }
-        count += 1;
-        sx += dx;
-        sy += dy;
-        sxx += dx * dx;
-        sxy += dx * dy;
-        syy += dy * dy;
+        // Too far, or the point itself (already counted): weight 0.
+        let w = f64::from(u8::from(distance_sq <= radius_sq && distance_sq > 0.0));
+        weight_sum += w;
+        sx += w * dx;
+        sy += w * dy;
+        sxx += w * dx * dx;
+        sxy += w * dx * dy;
+        syy += w * dy * dy;
     }
+    count += weight_sum as usize;
     if count < 3 {
         return Neighbourhood::Sparse;
     }
@@ -114,9 +114,25 @@ fn neighbourhood_normal(
         sxy / n - mx * my,
         syy / n - my * my,
     );
-    let ([large, small], [_, minor]) = symmetric_eigen2(&scatter);
-    if large > 0.0 && small <= config.line_ratio * large {
-        Neighbourhood::Line(minor)
+    let (a, b, c) = (scatter[(0, 0)], scatter[(0, 1)], scatter[(1, 1)]);
+    let mean = 0.5 * (a + c);
+    let radius = (0.25 * (a - c) * (a - c) + b * b).sqrt();
+    let (large, small) = (mean + radius, mean - radius);
+    if !(large > 0.0 && small <= config.line_ratio * large) {
+        return Neighbourhood::Blob;
+    }
+    // Eigenvector of the small eigenvalue: (b, small − a) or (small − c, b), whichever is
+    // longer (both are, unless zero).
+    let first = Vector2::new(b, small - a);
+    let second = Vector2::new(small - c, b);
+    let normal = if first.norm_squared() >= second.norm_squared() {
+        first
+    } else {
+        second
+    };
+    let length = normal.norm();
+    if length > 0.0 && length.is_finite() {
+        Neighbourhood::Line(normal / length)
     } else {
         Neighbourhood::Blob
     }
@@ -220,7 +236,11 @@ impl ShapeTemplate {
     /// A template from an observation's points (world frame): at most
     /// `config.max_points` of them, evenly subsampled, each with the normal of the line
     /// through its neighbours within `config.normal_radius` among (at most
-    /// `config.normal_points` of) all the points. Non-finite points are skipped.
+    /// `config.normal_points` of) all the points (searched three times wider when it has
+    /// fewer than two neighbours). A point whose neighbourhood is not a line is matched
+    /// point-to-point; an isolated point is too on a compact object (within
+    /// `2 · normal_radius`), and is left out of an extended one. Non-finite points are
+    /// skipped.
     pub fn new(points_in_world: &[[f64; 2]], config: &ShapeConfig) -> ShapeTemplate {
         let finite = |p: &[f64; 2]| p[0].is_finite() && p[1].is_finite();
         let len = points_in_world.len();
@@ -228,6 +248,21 @@ impl ShapeTemplate {
             .filter_map(|i| points_in_world.get(i).copied())
             .filter(finite)
             .collect();
+        // A compact object (a pedestrian, a pole) may match isolated points
+        // point-to-point; on an extended one an isolated point is an artefact of the
+        // subsampling or of sparse far returns, and is left out.
+        let (mut low, mut high) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for p in &support {
+            for axis in 0..2 {
+                if let (Some(l), Some(h), Some(v)) =
+                    (low.get_mut(axis), high.get_mut(axis), p.get(axis))
+                {
+                    *l = l.min(*v);
+                    *h = h.max(*v);
+                }
+            }
+        }
+        let compact = (high[0] - low[0]).max(high[1] - low[1]) <= 2.0 * config.normal_radius;
         let take = len.min(config.max_points);
         let mut points = Vec::with_capacity(take);
         let mut normals = Vec::with_capacity(take);
@@ -243,7 +278,9 @@ impl ShapeTemplate {
                     match neighbourhood_normal(point, &support, 3.0 * config.normal_radius, config)
                     {
                         Neighbourhood::Line(normal) => Some(normal),
-                        Neighbourhood::Blob | Neighbourhood::Sparse => None,
+                        Neighbourhood::Blob => None,
+                        Neighbourhood::Sparse if compact => None,
+                        Neighbourhood::Sparse => continue,
                     }
                 }
                 Neighbourhood::Line(normal) => Some(normal),
@@ -291,13 +328,10 @@ pub fn align_translation(
     if !initial_displacement.iter().all(|v| v.is_finite()) {
         return None;
     }
-    let finite: Vec<Vector2<f64>> = points_in_world
-        .iter()
+    let source: Vec<Vector2<f64>> = even_subsample(points_in_world.len(), config.max_points)
+        .filter_map(|i| points_in_world.get(i))
         .filter(|p| p[0].is_finite() && p[1].is_finite())
         .map(|p| Vector2::new(p[0], p[1]))
-        .collect();
-    let source: Vec<Vector2<f64>> = even_subsample(finite.len(), config.max_points)
-        .filter_map(|i| finite.get(i).copied())
         .collect();
     let min_points = config.min_points.max(1);
     if source.len() < min_points || template.len() < min_points {
@@ -306,14 +340,22 @@ pub fn align_translation(
     let max_distance_sq = config.max_correspondence_distance * config.max_correspondence_distance;
     let mut displacement = initial_displacement;
     let mut solution = None;
+    let mut pairs = Vec::with_capacity(source.len());
     for _ in 0..config.iterations.max(1) {
-        let Some(step) = solve(template, &source, displacement, max_distance_sq, config) else {
+        let Some(step) = solve(
+            template,
+            &source,
+            displacement,
+            max_distance_sq,
+            config,
+            &mut pairs,
+        ) else {
             break;
         };
         let change = (step.displacement - displacement).norm();
         displacement = step.displacement;
         solution = Some(step);
-        if change < 1e-5 {
+        if change < 1e-4 {
             break;
         }
     }
@@ -350,10 +392,11 @@ fn solve(
     displacement: Vector2<f64>,
     max_distance_sq: f64,
     config: &ShapeConfig,
+    pairs: &mut Vec<(Vector2<f64>, Option<Vector2<f64>>)>,
 ) -> Option<Step> {
     let mut hessian = Matrix2::zeros();
     let mut rhs = Vector2::zeros();
-    let mut pairs: Vec<(Vector2<f64>, Option<Vector2<f64>>)> = Vec::with_capacity(source.len());
+    pairs.clear();
     for point in source {
         let moved_back = point - displacement;
         let mut best: Option<(f64, usize)> = None;
@@ -407,7 +450,7 @@ fn solve(
     // Residual variance at the solution.
     let mut sum_sq = 0.0;
     let mut dimensions = 0usize;
-    for (offset, normal) in &pairs {
+    for (offset, normal) in pairs.iter() {
         let residual = offset - solved;
         match normal {
             Some(n) => {
@@ -476,7 +519,7 @@ mod tests {
     #[test]
     fn wall_normals_are_perpendicular_and_slide_is_unconstrained() {
         let template = ShapeTemplate::new(&wall(0.0, 10.0, 0.1), &config());
-        assert_eq!(template.len(), 16);
+        assert_eq!(template.len(), 12);
         for normal in template.normals() {
             let n = normal.expect("a wall point has a line normal");
             assert!(n.x.abs() < 1e-9 && (n.y.abs() - 1.0).abs() < 1e-9);

@@ -727,6 +727,23 @@ fn a_side_on_bus_is_measured_by_its_true_ends_a_cut_wall_is_not() {
         last.moving && (last.velocity_in_world[0] - 6.0).abs() < 0.5,
         "{last:?}"
     );
+    // The wall stays still however the points are subsampled.
+    for max_points in [8, 16, 32] {
+        for normal_points in [16, 64] {
+            let mut config = TrackingConfig::default();
+            config.shape.max_points = max_points;
+            config.shape.normal_points = normal_points;
+            for (t, bus, walls) in bus_passing(config) {
+                assert!(
+                    walls.iter().all(|w| !w.moving),
+                    "{max_points}/{normal_points}: wall moving at t = {t}"
+                );
+                if t > 0.5 {
+                    assert!(bus.moving, "{max_points}/{normal_points}: bus at t = {t}");
+                }
+            }
+        }
+    }
     // The control: without the end measurement the bus's motion along its side is unknown.
     let mut no_ends = TrackingConfig::default();
     no_ends.shape.ends = false;
