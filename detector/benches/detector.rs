@@ -210,12 +210,15 @@ fn main() {
     );
 }
 
+/// A cluster of the tracker benchmark: points, mean, covariance (world frame).
+type BenchCluster = (Vec<[f64; 2]>, [f64; 2], [[f64; 2]; 2]);
+
 /// The tracker alone: 50 tracks × 50 observations per frame (25 walkers of 9 points, 25
 /// cars of 64 points, on a grid 4 m apart, all moving), µs per update.
 fn tracker_updates(name: &str, config: detector::config::TrackingConfig) {
     let frames = 400usize;
     let dt = 1.0 / SCAN_RATE;
-    let clusters: Vec<Vec<(Vec<[f64; 2]>, [f64; 2], [[f64; 2]; 2])>> = (0..frames)
+    let clusters: Vec<Vec<BenchCluster>> = (0..frames)
         .map(|k| {
             let t = k as f64 * dt;
             (0..50usize)
