@@ -53,6 +53,10 @@ use crate::config::TrackingConfig;
 use crate::scan::{Pose2, Scan};
 use crate::shape::{Ends, ShapeTemplate, align_translation, symmetric_eigen2};
 
+/// Bound on the position variance of a track, m² (100 m standard deviation): beyond it
+/// the position along an unmeasured direction means nothing anyway.
+const MAX_POSITION_VARIANCE: f64 = 1e4;
+
 /// The constant-velocity Kalman filter of one track: state `(x, y, vx, vy)` (metres,
 /// m/s, world frame) and its 4×4 covariance.
 #[derive(Clone, Debug, PartialEq)]
@@ -172,6 +176,39 @@ impl ConstantVelocityFilter {
         self.state = state;
         self.covariance = symmetrised(&covariance);
         Some(innovation * innovation / s)
+    }
+
+    /// Bounds the largest variance of the position block by `max_position_variance` (m²)
+    /// and of the velocity block by `max_velocity_variance` (m²/s²), by scaling the rows
+    /// and columns of a block that exceeds its bound (a congruence: the covariance stays
+    /// positive semi-definite, correlations are kept). Along a direction that is never
+    /// measured (a wall's length) the variances would otherwise grow without bound.
+    pub fn cap_covariance(&mut self, max_position_variance: f64, max_velocity_variance: f64) {
+        let mut scale = [1.0f64; 2];
+        for (block, (cap, factor)) in [max_position_variance, max_velocity_variance]
+            .iter()
+            .zip(scale.iter_mut())
+            .enumerate()
+        {
+            let start = 2 * block;
+            let view: Matrix2<f64> = self
+                .covariance
+                .fixed_view::<2, 2>(start, start)
+                .into_owned();
+            let ([largest, _], _) = symmetric_eigen2(&view);
+            if largest.is_finite() && *cap > 0.0 && largest > *cap {
+                *factor = (cap / largest).sqrt();
+            }
+        }
+        if scale == [1.0, 1.0] {
+            return;
+        }
+        let d = Vector4::new(scale[0], scale[0], scale[1], scale[1]);
+        for row in 0..4 {
+            for column in 0..4 {
+                self.covariance[(row, column)] *= d[row] * d[column];
+            }
+        }
     }
 
     /// Position `(x, y)`, metres.
@@ -710,8 +747,12 @@ impl Tracker {
             self.last_stamp = Some(stamp);
         }
         let config = &self.config;
+        let velocity_cap = config.initial_velocity_sigma * config.initial_velocity_sigma;
         for track in &mut self.tracks {
             track.filter.predict(dt, config.acceleration_sigma);
+            track
+                .filter
+                .cap_covariance(MAX_POSITION_VARIANCE, velocity_cap);
             track.age = track.age.saturating_add(1);
             track.history <<= 1;
         }

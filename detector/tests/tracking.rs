@@ -249,6 +249,24 @@ fn projected_updates_along_two_axes_equal_one_position_update() {
     assert!(correlated.state.y > 0.01 && correlated.covariance[(1, 1)] < 0.01);
 }
 
+#[test]
+fn covariance_cap_scales_only_the_block_that_exceeds_it() {
+    let mut filter = ConstantVelocityFilter {
+        state: Vector4::zeros(),
+        covariance: Matrix4::new(
+            4.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 400.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+        ),
+    };
+    filter.cap_covariance(1e4, 100.0);
+    let c = filter.covariance;
+    assert!((c[(2, 2)] - 100.0).abs() < 1e-9 && (c[(3, 3)] - 0.25).abs() < 1e-12);
+    assert_eq!(c[(0, 0)], 4.0);
+    assert!((c[(0, 2)] - 0.5).abs() < 1e-12 && (c[(2, 0)] - 0.5).abs() < 1e-12);
+    let unchanged = filter.clone();
+    filter.cap_covariance(1e4, 100.0);
+    assert_eq!(filter, unchanged);
+}
+
 // ---------------------------------------------------------------------------------------
 // Life cycle and motion.
 
