@@ -66,6 +66,31 @@ pub struct Alignment {
     pub constrained_directions: usize,
 }
 
+/// The major axis of a point set's scatter (x for fewer than two points).
+fn principal_axis(points: &[[f64; 2]]) -> Vector2<f64> {
+    let n = points.len() as f64;
+    if points.len() < 2 {
+        return Vector2::new(1.0, 0.0);
+    }
+    let (sx, sy) = points
+        .iter()
+        .fold((0.0, 0.0), |(x, y), p| (x + p[0], y + p[1]));
+    let (mx, my) = (sx / n, sy / n);
+    let (mut xx, mut xy, mut yy) = (0.0, 0.0, 0.0);
+    for p in points {
+        let (dx, dy) = (p[0] - mx, p[1] - my);
+        xx += dx * dx;
+        xy += dx * dy;
+        yy += dy * dy;
+    }
+    let ([_, _], [major, _]) = symmetric_eigen2(&Matrix2::new(xx, xy, xy, yy));
+    if major.iter().all(|v| v.is_finite()) {
+        major
+    } else {
+        Vector2::new(1.0, 0.0)
+    }
+}
+
 /// What the neighbourhood of a template point looks like.
 enum Neighbourhood {
     /// Fewer than three points (the point included).
@@ -244,10 +269,23 @@ impl ShapeTemplate {
     pub fn new(points_in_world: &[[f64; 2]], config: &ShapeConfig) -> ShapeTemplate {
         let finite = |p: &[f64; 2]| p[0].is_finite() && p[1].is_finite();
         let len = points_in_world.len();
-        let support: Vec<[f64; 2]> = even_subsample(len, config.normal_points)
+        let mut support: Vec<[f64; 2]> = even_subsample(len, config.normal_points)
             .filter_map(|i| points_in_world.get(i).copied())
             .filter(finite)
             .collect();
+        // Sorted by their projection on the principal axis, so that a neighbourhood is a
+        // window of the sorted list (points farther along the axis than the radius cannot
+        // be within it): the search is short along elongated objects.
+        let axis = principal_axis(&support);
+        let project = |p: &[f64; 2]| axis.x * p[0] + axis.y * p[1];
+        support.sort_by(|a, b| project(a).total_cmp(&project(b)));
+        let projections: Vec<f64> = support.iter().map(project).collect();
+        let window = |point: &[f64; 2], radius: f64| -> &[[f64; 2]] {
+            let centre = project(point);
+            let start = projections.partition_point(|&v| v < centre - radius);
+            let end = projections.partition_point(|&v| v <= centre + radius);
+            support.get(start..end.max(start)).unwrap_or_default()
+        };
         // A compact object (a pedestrian, a pole) may match isolated points
         // point-to-point; on an extended one an isolated point is an artefact of the
         // subsampling or of sparse far returns, and is left out.
@@ -273,10 +311,11 @@ impl ShapeTemplate {
             // A sparse neighbourhood (far returns) is searched again three times wider:
             // a point of a line must not fall back to point-to-point (its nearest
             // neighbour changes with the sampling, and would fake a slide as motion).
-            let normal = match neighbourhood_normal(point, &support, config.normal_radius, config) {
+            let near = window(&point, config.normal_radius);
+            let normal = match neighbourhood_normal(point, near, config.normal_radius, config) {
                 Neighbourhood::Sparse => {
-                    match neighbourhood_normal(point, &support, 3.0 * config.normal_radius, config)
-                    {
+                    let wide = window(&point, 3.0 * config.normal_radius);
+                    match neighbourhood_normal(point, wide, 3.0 * config.normal_radius, config) {
                         Neighbourhood::Line(normal) => Some(normal),
                         Neighbourhood::Blob => None,
                         Neighbourhood::Sparse if compact => None,

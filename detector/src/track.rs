@@ -761,20 +761,30 @@ impl Tracker {
         let floor_sq = config.min_measurement_sigma * config.min_measurement_sigma;
         let max_distance_sq = config.max_association_distance * config.max_association_distance;
         let mut pairs = Vec::new();
+        // Centroids and inflated covariances of the valid observations, once.
+        let candidates: Vec<(usize, Vector2<f64>, Matrix2<f64>)> = observations
+            .iter()
+            .enumerate()
+            .filter(|(_, observation)| observation.is_finite())
+            .map(|(o, observation)| {
+                (
+                    o,
+                    observation.mean(),
+                    observation.cov() * config.measurement_inflation,
+                )
+            })
+            .collect();
         for (t, track) in self.tracks.iter().enumerate() {
             let predicted = track.centroid_prediction();
             let base = track.filter.position_covariance()
                 + track.centroid.cov * config.measurement_inflation
                 + Matrix2::identity() * floor_sq;
-            for (o, observation) in observations.iter().enumerate() {
-                if !observation.is_finite() {
-                    continue;
-                }
-                let innovation = observation.mean() - predicted;
+            for &(o, mean, cov) in &candidates {
+                let innovation = mean - predicted;
                 if innovation.norm_squared() > max_distance_sq {
                     continue;
                 }
-                let s = base + observation.cov() * config.measurement_inflation;
+                let s = base + cov;
                 let distance = mahalanobis_sq(&innovation, &s);
                 if distance <= self.gate_threshold {
                     pairs.push((t, o, distance));
