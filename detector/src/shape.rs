@@ -91,6 +91,95 @@ fn principal_axis(points: &[[f64; 2]]) -> Vector2<f64> {
     }
 }
 
+/// A rectangle fitted to the visible points of a vehicle ([`fit_box`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoxFit {
+    /// Centre of the rectangle, metres, world frame.
+    pub center: [f64; 2],
+    /// Direction of its first side, radians in [0, π/2) (a rectangle is symmetric under
+    /// quarter turns; `length` is along this direction).
+    pub heading: f64,
+    /// Extent along `heading`, metres.
+    pub length: f64,
+    /// Extent across `heading`, metres.
+    pub width: f64,
+}
+
+/// L-shape fitting (Zhang, Xu, Dolan, Mertz 2017, *Efficient L-shape fitting for vehicle
+/// detection using laser scanners*): the rectangle orientation θ in [0, π/2), searched in
+/// `steps` steps, that maximises the closeness criterion Σᵢ 1 / max(dᵢ, d₀), with dᵢ the
+/// distance of point i to the nearer of the rectangle's two nearest edges and d₀ = 1 cm;
+/// the rectangle is the points' bounding box in that orientation. For a visible L (two
+/// sides of a car) its centre is the car's centre, a stable reference point that does not
+/// slide with the visible side. `None` for fewer than three finite points.
+pub fn fit_box(points_in_world: &[[f64; 2]], steps: usize) -> Option<BoxFit> {
+    let points: Vec<[f64; 2]> = points_in_world
+        .iter()
+        .copied()
+        .filter(|p| p[0].is_finite() && p[1].is_finite())
+        .collect();
+    if points.len() < 3 || steps == 0 {
+        return None;
+    }
+    let min_distance = 0.01;
+    let mut best: Option<(f64, f64)> = None; // (score, angle)
+    for step in 0..steps {
+        let angle = std::f64::consts::FRAC_PI_2 * step as f64 / steps as f64;
+        let (s, c) = angle.sin_cos();
+        let mut bounds = [
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        for p in &points {
+            let (u, v) = (c * p[0] + s * p[1], -s * p[0] + c * p[1]);
+            bounds = [
+                bounds[0].min(u),
+                bounds[1].max(u),
+                bounds[2].min(v),
+                bounds[3].max(v),
+            ];
+        }
+        let score: f64 = points
+            .iter()
+            .map(|p| {
+                let (u, v) = (c * p[0] + s * p[1], -s * p[0] + c * p[1]);
+                let du = (u - bounds[0]).min(bounds[1] - u);
+                let dv = (v - bounds[2]).min(bounds[3] - v);
+                1.0 / du.min(dv).max(min_distance)
+            })
+            .sum();
+        if best.is_none_or(|(top, _)| score > top) {
+            best = Some((score, angle));
+        }
+    }
+    let (_, heading) = best?;
+    let (s, c) = heading.sin_cos();
+    let mut bounds = [
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    ];
+    for p in &points {
+        let (u, v) = (c * p[0] + s * p[1], -s * p[0] + c * p[1]);
+        bounds = [
+            bounds[0].min(u),
+            bounds[1].max(u),
+            bounds[2].min(v),
+            bounds[3].max(v),
+        ];
+    }
+    let (u, v) = (0.5 * (bounds[0] + bounds[1]), 0.5 * (bounds[2] + bounds[3]));
+    Some(BoxFit {
+        center: [c * u - s * v, s * u + c * v],
+        heading,
+        length: bounds[1] - bounds[0],
+        width: bounds[3] - bounds[2],
+    })
+}
+
 /// What the neighbourhood of a template point looks like.
 enum Neighbourhood {
     /// Fewer than three points (the point included).
@@ -598,6 +687,32 @@ mod tests {
                 .iter()
                 .all(|v| v.is_some_and(|v| v < 1e-3))
         );
+    }
+
+    #[test]
+    fn box_fit_recovers_a_rotated_l() {
+        // A 4.5 m × 1.8 m car at 25°, centre (10, 5): its two near sides, points every 0.1 m.
+        let (heading, centre) = (25f64.to_radians(), [10.0, 5.0]);
+        let (s, c) = heading.sin_cos();
+        let corner = |u: f64, v: f64| [centre[0] + c * u - s * v, centre[1] + s * u + c * v];
+        let mut points: Vec<[f64; 2]> = (0..=45)
+            .map(|i| corner(-2.25 + 0.1 * i as f64, -0.9))
+            .collect();
+        points.extend((1..=18).map(|i| corner(-2.25, -0.9 + 0.1 * i as f64)));
+        let fit = fit_box(&points, 90).expect("fits");
+        assert!(
+            (fit.heading - heading).abs() < 1.5f64.to_radians(),
+            "{fit:?}"
+        );
+        assert!(
+            (fit.center[0] - 10.0).abs() < 0.1 && (fit.center[1] - 5.0).abs() < 0.1,
+            "{fit:?}"
+        );
+        assert!(
+            (fit.length - 4.5).abs() < 0.15 && (fit.width - 1.8).abs() < 0.15,
+            "{fit:?}"
+        );
+        assert!(fit_box(&points[..2], 90).is_none());
     }
 
     #[test]
