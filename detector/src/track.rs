@@ -81,13 +81,13 @@ impl ConstantVelocityFilter {
     pub fn process_noise(dt: f64, acceleration_sigma: f64) -> Matrix4<f64> {
         let q = acceleration_sigma * acceleration_sigma;
         let (pp, pv, vv) = (q * dt.powi(3) / 3.0, q * dt * dt / 2.0, q * dt);
-        let mut noise = Matrix4::zeros();
-        for axis in 0..2 {
-            noise[(axis, axis)] = pp;
-            noise[(axis, axis + 2)] = pv;
-            noise[(axis + 2, axis)] = pv;
-            noise[(axis + 2, axis + 2)] = vv;
-        }
+        #[rustfmt::skip]
+        let noise = Matrix4::new(
+            pp, 0.0, pv, 0.0,
+            0.0, pp, 0.0, pv,
+            pv, 0.0, vv, 0.0,
+            0.0, pv, 0.0, vv,
+        );
         noise
     }
 
@@ -203,12 +203,8 @@ impl ConstantVelocityFilter {
         if scale == [1.0, 1.0] {
             return;
         }
-        let d = Vector4::new(scale[0], scale[0], scale[1], scale[1]);
-        for row in 0..4 {
-            for column in 0..4 {
-                self.covariance[(row, column)] *= d[row] * d[column];
-            }
-        }
+        let d = Matrix4::from_diagonal(&Vector4::new(scale[0], scale[0], scale[1], scale[1]));
+        self.covariance = d * self.covariance * d;
     }
 
     /// Position `(x, y)`, metres.
