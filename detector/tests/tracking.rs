@@ -655,13 +655,11 @@ fn the_centroid_alone_is_pulled_by_the_slide_and_slow_on_cars() {
     let (wall, _) = wall_and_walker(centroid_only.clone());
     let (shaped, _) = wall_and_walker(TrackingConfig::default());
     let (centroid_last, shaped_last) = (wall.last().unwrap(), shaped.last().unwrap());
-    eprintln!("{centroid_last:?}\n{shaped_last:?}");
     assert!(centroid_last.velocity_in_world[0] > 2.0);
     assert!(shaped_last.velocity_in_world[0].abs() < 0.5);
     // ...and a car's extent (eq. 2) makes its velocity uncertain for longer.
     let with_shape = scans_until_moving(TrackingConfig::default(), 1.5);
     let without = scans_until_moving(centroid_only, 1.5);
-    eprintln!("{with_shape:?} {without:?}");
     assert!(with_shape.unwrap() < 20);
     assert!(without.is_none_or(|k| k > 2 * with_shape.unwrap()));
 }
