@@ -66,6 +66,192 @@ pub struct Alignment {
     pub constrained_directions: usize,
 }
 
+/// The major axis of a point set's scatter (x for fewer than two points).
+fn principal_axis(points: &[[f64; 2]]) -> Vector2<f64> {
+    let n = points.len() as f64;
+    if points.len() < 2 {
+        return Vector2::new(1.0, 0.0);
+    }
+    let (sx, sy) = points
+        .iter()
+        .fold((0.0, 0.0), |(x, y), p| (x + p[0], y + p[1]));
+    let (mx, my) = (sx / n, sy / n);
+    let (mut xx, mut xy, mut yy) = (0.0, 0.0, 0.0);
+    for p in points {
+        let (dx, dy) = (p[0] - mx, p[1] - my);
+        xx += dx * dx;
+        xy += dx * dy;
+        yy += dy * dy;
+    }
+    let ([_, _], [major, _]) = symmetric_eigen2(&Matrix2::new(xx, xy, xy, yy));
+    if major.iter().all(|v| v.is_finite()) {
+        major
+    } else {
+        Vector2::new(1.0, 0.0)
+    }
+}
+
+/// A rectangle fitted to the visible points of a vehicle ([`fit_box`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoxFit {
+    /// Centre of the rectangle, metres, world frame.
+    pub center: [f64; 2],
+    /// Direction of its first side, radians in [0, π/2) (a rectangle is symmetric under
+    /// quarter turns; `length` is along this direction).
+    pub heading: f64,
+    /// Extent along `heading`, metres.
+    pub length: f64,
+    /// Extent across `heading`, metres.
+    pub width: f64,
+}
+
+/// L-shape fitting (Zhang, Xu, Dolan, Mertz 2017, *Efficient L-shape fitting for vehicle
+/// detection using laser scanners*): the rectangle orientation θ in [0, π/2), searched in
+/// `steps` steps, that maximises the closeness criterion Σᵢ 1 / max(dᵢ, d₀), with dᵢ the
+/// distance of point i to the nearer of the rectangle's two nearest edges and d₀ = 1 cm;
+/// the rectangle is the points' bounding box in that orientation. For a visible L (two
+/// sides of a car) its centre is the car's centre, a stable reference point that does not
+/// slide with the visible side. `None` for fewer than three finite points.
+pub fn fit_box(points_in_world: &[[f64; 2]], steps: usize) -> Option<BoxFit> {
+    let points: Vec<[f64; 2]> = points_in_world
+        .iter()
+        .copied()
+        .filter(|p| p[0].is_finite() && p[1].is_finite())
+        .collect();
+    if points.len() < 3 || steps == 0 {
+        return None;
+    }
+    let min_distance = 0.01;
+    let mut best: Option<(f64, f64)> = None; // (score, angle)
+    for step in 0..steps {
+        let angle = std::f64::consts::FRAC_PI_2 * step as f64 / steps as f64;
+        let (s, c) = angle.sin_cos();
+        let mut bounds = [
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        for p in &points {
+            let (u, v) = (c * p[0] + s * p[1], -s * p[0] + c * p[1]);
+            bounds = [
+                bounds[0].min(u),
+                bounds[1].max(u),
+                bounds[2].min(v),
+                bounds[3].max(v),
+            ];
+        }
+        let score: f64 = points
+            .iter()
+            .map(|p| {
+                let (u, v) = (c * p[0] + s * p[1], -s * p[0] + c * p[1]);
+                let du = (u - bounds[0]).min(bounds[1] - u);
+                let dv = (v - bounds[2]).min(bounds[3] - v);
+                1.0 / du.min(dv).max(min_distance)
+            })
+            .sum();
+        if best.is_none_or(|(top, _)| score > top) {
+            best = Some((score, angle));
+        }
+    }
+    let (_, heading) = best?;
+    let (s, c) = heading.sin_cos();
+    let mut bounds = [
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    ];
+    for p in &points {
+        let (u, v) = (c * p[0] + s * p[1], -s * p[0] + c * p[1]);
+        bounds = [
+            bounds[0].min(u),
+            bounds[1].max(u),
+            bounds[2].min(v),
+            bounds[3].max(v),
+        ];
+    }
+    let (u, v) = (0.5 * (bounds[0] + bounds[1]), 0.5 * (bounds[2] + bounds[3]));
+    Some(BoxFit {
+        center: [c * u - s * v, s * u + c * v],
+        heading,
+        length: bounds[1] - bounds[0],
+        width: bounds[3] - bounds[2],
+    })
+}
+
+/// What the neighbourhood of a template point looks like.
+enum Neighbourhood {
+    /// Fewer than three points (the point included).
+    Sparse,
+    /// A line, with its unit normal.
+    Line(Vector2<f64>),
+    /// Not a line (a corner, a blob).
+    Blob,
+}
+
+/// The scatter of the `support` points within `radius` of `point` (the point itself
+/// included), classified.
+fn neighbourhood_normal(
+    point: [f64; 2],
+    support: &[[f64; 2]],
+    radius: f64,
+    config: &ShapeConfig,
+) -> Neighbourhood {
+    let radius_sq = radius * radius;
+    let (mut count, mut sx, mut sy, mut sxx, mut sxy, mut syy) = (1usize, 0.0, 0.0, 0.0, 0.0, 0.0);
+    // Branch-free accumulation (the test is unpredictable; this loop is the template's
+    // cost).
+    let mut weight_sum = 0.0;
+    for other in support {
+        let dx = other[0] - point[0];
+        let dy = other[1] - point[1];
+        let distance_sq = dx * dx + dy * dy;
+        // Too far, or the point itself (already counted): weight 0.
+        let w = f64::from(u8::from(distance_sq <= radius_sq && distance_sq > 0.0));
+        weight_sum += w;
+        sx += w * dx;
+        sy += w * dy;
+        sxx += w * dx * dx;
+        sxy += w * dx * dy;
+        syy += w * dy * dy;
+    }
+    count += weight_sum as usize;
+    if count < 3 {
+        return Neighbourhood::Sparse;
+    }
+    let n = count as f64;
+    let (mx, my) = (sx / n, sy / n);
+    let scatter = Matrix2::new(
+        sxx / n - mx * mx,
+        sxy / n - mx * my,
+        sxy / n - mx * my,
+        syy / n - my * my,
+    );
+    let (a, b, c) = (scatter[(0, 0)], scatter[(0, 1)], scatter[(1, 1)]);
+    let mean = 0.5 * (a + c);
+    let radius = (0.25 * (a - c) * (a - c) + b * b).sqrt();
+    let (large, small) = (mean + radius, mean - radius);
+    if !(large > 0.0 && small <= config.line_ratio * large) {
+        return Neighbourhood::Blob;
+    }
+    // Eigenvector of the small eigenvalue: (b, small − a) or (small − c, b), whichever is
+    // longer (both are, unless zero).
+    let first = Vector2::new(b, small - a);
+    let second = Vector2::new(small - c, b);
+    let normal = if first.norm_squared() >= second.norm_squared() {
+        first
+    } else {
+        second
+    };
+    let length = normal.norm();
+    if length > 0.0 && length.is_finite() {
+        Neighbourhood::Line(normal / length)
+    } else {
+        Neighbourhood::Blob
+    }
+}
+
 impl Alignment {
     /// The information matrix of the displacement, `Σᵢ uᵢuᵢᵀ / σᵢ²` over the constrained
     /// axes, m⁻² (singular along a wall).
@@ -78,10 +264,68 @@ impl Alignment {
     }
 }
 
+/// The extent of an elongated point set along its principal axis: the *ends* whose
+/// displacement measures motion along a straight object.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ends {
+    /// Unit principal axis (the major axis of the points' scatter), world frame.
+    pub axis: Vector2<f64>,
+    /// Smallest projection of a point on `axis`, metres.
+    pub low: f64,
+    /// Largest projection of a point on `axis`, metres.
+    pub high: f64,
+    /// Mean spacing of the points along `axis`, metres.
+    pub spacing: f64,
+}
+
+impl Ends {
+    /// The extent of `points_in_world` along `axis`; `None` for fewer than two finite
+    /// points.
+    pub fn along(points_in_world: &[[f64; 2]], axis: Vector2<f64>) -> Option<Ends> {
+        let mut low = f64::INFINITY;
+        let mut high = f64::NEG_INFINITY;
+        let mut count = 0usize;
+        for p in points_in_world {
+            let projection = axis.x * p[0] + axis.y * p[1];
+            if projection.is_finite() {
+                low = low.min(projection);
+                high = high.max(projection);
+                count += 1;
+            }
+        }
+        (count >= 2).then(|| Ends {
+            axis,
+            low,
+            high,
+            spacing: (high - low) / (count - 1) as f64,
+        })
+    }
+
+    /// The extent along the major axis of `cov` (the points' eq. 2 covariance) when the
+    /// points are elongated (eigenvalue ratio below `line_ratio`²).
+    pub fn of_elongated(
+        points_in_world: &[[f64; 2]],
+        cov: &Matrix2<f64>,
+        line_ratio: f64,
+    ) -> Option<Ends> {
+        let ([large, small], [major, _]) = symmetric_eigen2(cov);
+        if !(large > 0.0 && small < line_ratio * line_ratio * large) {
+            return None;
+        }
+        Ends::along(points_in_world, major)
+    }
+
+    /// The point of the axis line through `through` (a point of the object) at
+    /// projection `value`.
+    pub fn point_at(&self, value: f64, through: Vector2<f64>) -> Vector2<f64> {
+        through + self.axis * (value - self.axis.dot(&through))
+    }
+}
+
 /// Indices of at most `count` elements of `0..len`, evenly spread, in increasing order.
 fn even_subsample(len: usize, count: usize) -> impl Iterator<Item = usize> {
     let take = len.min(count);
-    (0..take).map(move |k| if take == 0 { 0 } else { k * len / take })
+    (0..take).map(move |k| (k * len).checked_div(take).unwrap_or(0))
 }
 
 /// Eigen-decomposition of a symmetric 2×2 matrix: eigenvalues (larger first) and unit
@@ -106,45 +350,71 @@ impl ShapeTemplate {
     /// A template from an observation's points (world frame): at most
     /// `config.max_points` of them, evenly subsampled, each with the normal of the line
     /// through its neighbours within `config.normal_radius` among (at most
-    /// `config.normal_points` of) all the points. Non-finite points are skipped.
+    /// `config.normal_points` of) all the points (searched three times wider when it has
+    /// fewer than two neighbours). A point whose neighbourhood is not a line is matched
+    /// point-to-point; an isolated point is too on a compact object (within
+    /// `2 · normal_radius`), and is left out of an extended one. Non-finite points are
+    /// skipped.
     pub fn new(points_in_world: &[[f64; 2]], config: &ShapeConfig) -> ShapeTemplate {
-        let finite: Vec<Vector2<f64>> = points_in_world
-            .iter()
-            .filter(|p| p[0].is_finite() && p[1].is_finite())
-            .map(|p| Vector2::new(p[0], p[1]))
+        let finite = |p: &[f64; 2]| p[0].is_finite() && p[1].is_finite();
+        let len = points_in_world.len();
+        let mut support: Vec<[f64; 2]> = even_subsample(len, config.normal_points)
+            .filter_map(|i| points_in_world.get(i).copied())
+            .filter(finite)
             .collect();
-        let support: Vec<Vector2<f64>> = even_subsample(finite.len(), config.normal_points)
-            .filter_map(|i| finite.get(i).copied())
-            .collect();
-        let radius_sq = config.normal_radius * config.normal_radius;
-        let mut points = Vec::new();
-        let mut normals = Vec::new();
-        for index in even_subsample(finite.len(), config.max_points) {
-            let Some(&point) = finite.get(index) else {
-                continue;
-            };
-            // Scatter of the neighbourhood (the point itself included).
-            let mut count = 0usize;
-            let mut sum = Vector2::zeros();
-            let mut sum_sq = Matrix2::zeros();
-            for other in support.iter().chain(std::iter::once(&point)) {
-                let offset = other - point;
-                if offset.norm_squared() <= radius_sq {
-                    count += 1;
-                    sum += offset;
-                    sum_sq += offset * offset.transpose();
+        // Sorted by their projection on the principal axis, so that a neighbourhood is a
+        // window of the sorted list (points farther along the axis than the radius cannot
+        // be within it): the search is short along elongated objects.
+        let axis = principal_axis(&support);
+        let project = |p: &[f64; 2]| axis.x * p[0] + axis.y * p[1];
+        support.sort_by(|a, b| project(a).total_cmp(&project(b)));
+        let projections: Vec<f64> = support.iter().map(project).collect();
+        let window = |point: &[f64; 2], radius: f64| -> &[[f64; 2]] {
+            let centre = project(point);
+            let start = projections.partition_point(|&v| v < centre - radius);
+            let end = projections.partition_point(|&v| v <= centre + radius);
+            support.get(start..end.max(start)).unwrap_or_default()
+        };
+        // A compact object (a pedestrian, a pole) may match isolated points
+        // point-to-point; on an extended one an isolated point is an artefact of the
+        // subsampling or of sparse far returns, and is left out.
+        let (mut low, mut high) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for p in &support {
+            for axis in 0..2 {
+                if let (Some(l), Some(h), Some(v)) =
+                    (low.get_mut(axis), high.get_mut(axis), p.get(axis))
+                {
+                    *l = l.min(*v);
+                    *h = h.max(*v);
                 }
             }
-            let normal = if count >= 3 {
-                let n = count as f64;
-                let mean = sum / n;
-                let scatter = sum_sq / n - mean * mean.transpose();
-                let ([large, small], [_, minor]) = symmetric_eigen2(&scatter);
-                (large > 0.0 && small <= config.line_ratio * large).then_some(minor)
-            } else {
-                None
+        }
+        let compact = (high[0] - low[0]).max(high[1] - low[1]) <= 2.0 * config.normal_radius;
+        let take = len.min(config.max_points);
+        let mut points = Vec::with_capacity(take);
+        let mut normals = Vec::with_capacity(take);
+        for index in even_subsample(len, config.max_points) {
+            let Some(&point) = points_in_world.get(index).filter(|p| finite(p)) else {
+                continue;
             };
-            points.push(point);
+            // A sparse neighbourhood (far returns) is searched again three times wider:
+            // a point of a line must not fall back to point-to-point (its nearest
+            // neighbour changes with the sampling, and would fake a slide as motion).
+            let near = window(&point, config.normal_radius);
+            let normal = match neighbourhood_normal(point, near, config.normal_radius, config) {
+                Neighbourhood::Sparse => {
+                    let wide = window(&point, 3.0 * config.normal_radius);
+                    match neighbourhood_normal(point, wide, 3.0 * config.normal_radius, config) {
+                        Neighbourhood::Line(normal) => Some(normal),
+                        Neighbourhood::Blob => None,
+                        Neighbourhood::Sparse if compact => None,
+                        Neighbourhood::Sparse => continue,
+                    }
+                }
+                Neighbourhood::Line(normal) => Some(normal),
+                Neighbourhood::Blob => None,
+            };
+            points.push(Vector2::new(point[0], point[1]));
             normals.push(normal);
         }
         ShapeTemplate { points, normals }
@@ -186,13 +456,10 @@ pub fn align_translation(
     if !initial_displacement.iter().all(|v| v.is_finite()) {
         return None;
     }
-    let finite: Vec<Vector2<f64>> = points_in_world
-        .iter()
+    let source: Vec<Vector2<f64>> = even_subsample(points_in_world.len(), config.max_points)
+        .filter_map(|i| points_in_world.get(i))
         .filter(|p| p[0].is_finite() && p[1].is_finite())
         .map(|p| Vector2::new(p[0], p[1]))
-        .collect();
-    let source: Vec<Vector2<f64>> = even_subsample(finite.len(), config.max_points)
-        .filter_map(|i| finite.get(i).copied())
         .collect();
     let min_points = config.min_points.max(1);
     if source.len() < min_points || template.len() < min_points {
@@ -201,14 +468,22 @@ pub fn align_translation(
     let max_distance_sq = config.max_correspondence_distance * config.max_correspondence_distance;
     let mut displacement = initial_displacement;
     let mut solution = None;
+    let mut pairs = Vec::with_capacity(source.len());
     for _ in 0..config.iterations.max(1) {
-        let Some(step) = solve(template, &source, displacement, max_distance_sq, config) else {
+        let Some(step) = solve(
+            template,
+            &source,
+            displacement,
+            max_distance_sq,
+            config,
+            &mut pairs,
+        ) else {
             break;
         };
         let change = (step.displacement - displacement).norm();
         displacement = step.displacement;
         solution = Some(step);
-        if change < 1e-5 {
+        if change < 1e-4 {
             break;
         }
     }
@@ -245,10 +520,11 @@ fn solve(
     displacement: Vector2<f64>,
     max_distance_sq: f64,
     config: &ShapeConfig,
+    pairs: &mut Vec<(Vector2<f64>, Option<Vector2<f64>>)>,
 ) -> Option<Step> {
     let mut hessian = Matrix2::zeros();
     let mut rhs = Vector2::zeros();
-    let mut pairs: Vec<(Vector2<f64>, Option<Vector2<f64>>)> = Vec::with_capacity(source.len());
+    pairs.clear();
     for point in source {
         let moved_back = point - displacement;
         let mut best: Option<(f64, usize)> = None;
@@ -302,7 +578,7 @@ fn solve(
     // Residual variance at the solution.
     let mut sum_sq = 0.0;
     let mut dimensions = 0usize;
-    for (offset, normal) in &pairs {
+    for (offset, normal) in pairs.iter() {
         let residual = offset - solved;
         match normal {
             Some(n) => {
@@ -371,7 +647,7 @@ mod tests {
     #[test]
     fn wall_normals_are_perpendicular_and_slide_is_unconstrained() {
         let template = ShapeTemplate::new(&wall(0.0, 10.0, 0.1), &config());
-        assert_eq!(template.len(), 16);
+        assert_eq!(template.len(), 12);
         for normal in template.normals() {
             let n = normal.expect("a wall point has a line normal");
             assert!(n.x.abs() < 1e-9 && (n.y.abs() - 1.0).abs() < 1e-9);
@@ -411,6 +687,32 @@ mod tests {
                 .iter()
                 .all(|v| v.is_some_and(|v| v < 1e-3))
         );
+    }
+
+    #[test]
+    fn box_fit_recovers_a_rotated_l() {
+        // A 4.5 m × 1.8 m car at 25°, centre (10, 5): its two near sides, points every 0.1 m.
+        let (heading, centre) = (25f64.to_radians(), [10.0, 5.0]);
+        let (s, c) = heading.sin_cos();
+        let corner = |u: f64, v: f64| [centre[0] + c * u - s * v, centre[1] + s * u + c * v];
+        let mut points: Vec<[f64; 2]> = (0..=45)
+            .map(|i| corner(-2.25 + 0.1 * i as f64, -0.9))
+            .collect();
+        points.extend((1..=18).map(|i| corner(-2.25, -0.9 + 0.1 * i as f64)));
+        let fit = fit_box(&points, 90).expect("fits");
+        assert!(
+            (fit.heading - heading).abs() < 1.5f64.to_radians(),
+            "{fit:?}"
+        );
+        assert!(
+            (fit.center[0] - 10.0).abs() < 0.1 && (fit.center[1] - 5.0).abs() < 0.1,
+            "{fit:?}"
+        );
+        assert!(
+            (fit.length - 4.5).abs() < 0.15 && (fit.width - 1.8).abs() < 0.15,
+            "{fit:?}"
+        );
+        assert!(fit_box(&points[..2], 90).is_none());
     }
 
     #[test]

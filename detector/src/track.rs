@@ -15,7 +15,13 @@
 //! points aligned to the track's previous points, with the covariance of that alignment.
 //! The centroid of the visible points (eq. 2, with its covariance) is the fallback when an
 //! alignment is not possible. Both are position measurements `z = r + d` (the reference
-//! point of the previous snapshot plus the measured displacement).
+//! point of the previous snapshot plus the measured displacement). An alignment measures
+//! only the directions the shape constrains (scalar updates along the Hessian's axes);
+//! along the unconstrained axis of a straight object (a wall, a side-on bus) the filter
+//! is frozen (a Schmidt "consider" update), unless both snapshots saw a **true end**
+//! there (free space just beyond it, [`VisibilityQuery::is_free`]): then the ends'
+//! displacement measures the motion along the object. A wall cut by the range limit, the
+//! field of view or an occluder has no true end and stays unmeasured along its length.
 //!
 //! **Association.** Each track predicts where the centroid of its next observation will be
 //! (its predicted reference point plus the last centroid's offset from it). The squared
@@ -45,7 +51,11 @@ use nalgebra::{Matrix2, Matrix4, Matrix4x2, Vector2, Vector4};
 use crate::assignment::gated_assignment;
 use crate::config::TrackingConfig;
 use crate::scan::{Pose2, Scan};
-use crate::shape::{ShapeTemplate, align_translation, symmetric_eigen2};
+use crate::shape::{Ends, ShapeTemplate, align_translation, symmetric_eigen2};
+
+/// Bound on the position variance of a track, m² (100 m standard deviation): beyond it
+/// the position along an unmeasured direction means nothing anyway.
+const MAX_POSITION_VARIANCE: f64 = 1e4;
 
 /// The constant-velocity Kalman filter of one track: state `(x, y, vx, vy)` (metres,
 /// m/s, world frame) and its 4×4 covariance.
@@ -71,13 +81,13 @@ impl ConstantVelocityFilter {
     pub fn process_noise(dt: f64, acceleration_sigma: f64) -> Matrix4<f64> {
         let q = acceleration_sigma * acceleration_sigma;
         let (pp, pv, vv) = (q * dt.powi(3) / 3.0, q * dt * dt / 2.0, q * dt);
-        let mut noise = Matrix4::zeros();
-        for axis in 0..2 {
-            noise[(axis, axis)] = pp;
-            noise[(axis, axis + 2)] = pv;
-            noise[(axis + 2, axis)] = pv;
-            noise[(axis + 2, axis + 2)] = vv;
-        }
+        #[rustfmt::skip]
+        let noise = Matrix4::new(
+            pp, 0.0, pv, 0.0,
+            0.0, pp, 0.0, pv,
+            pv, 0.0, vv, 0.0,
+            0.0, pv, 0.0, vv,
+        );
         noise
     }
 
@@ -168,6 +178,35 @@ impl ConstantVelocityFilter {
         Some(innovation * innovation / s)
     }
 
+    /// Bounds the largest variance of the position block by `max_position_variance` (m²)
+    /// and of the velocity block by `max_velocity_variance` (m²/s²), by scaling the rows
+    /// and columns of a block that exceeds its bound (a congruence: the covariance stays
+    /// positive semi-definite, correlations are kept). Along a direction that is never
+    /// measured (a wall's length) the variances would otherwise grow without bound.
+    pub fn cap_covariance(&mut self, max_position_variance: f64, max_velocity_variance: f64) {
+        let mut scale = [1.0f64; 2];
+        for (block, (cap, factor)) in [max_position_variance, max_velocity_variance]
+            .iter()
+            .zip(scale.iter_mut())
+            .enumerate()
+        {
+            let start = 2 * block;
+            let view: Matrix2<f64> = self
+                .covariance
+                .fixed_view::<2, 2>(start, start)
+                .into_owned();
+            let ([largest, _], _) = symmetric_eigen2(&view);
+            if largest.is_finite() && *cap > 0.0 && largest > *cap {
+                *factor = (cap / largest).sqrt();
+            }
+        }
+        if scale == [1.0, 1.0] {
+            return;
+        }
+        let d = Matrix4::from_diagonal(&Vector4::new(scale[0], scale[0], scale[1], scale[1]));
+        self.covariance = d * self.covariance * d;
+    }
+
     /// Position `(x, y)`, metres.
     pub fn position(&self) -> Vector2<f64> {
         Vector2::new(self.state.x, self.state.y)
@@ -230,6 +269,15 @@ pub enum Visibility {
 pub trait VisibilityQuery {
     /// The visibility of `point_in_world` (metres, world frame) in the current scan.
     fn visibility(&self, point_in_world: [f64; 2]) -> Visibility;
+
+    /// Whether the scan saw *through* `point_in_world`: in view and range, and the
+    /// returns along its bearing are farther (or absent). Used to tell an object's true
+    /// ends from ends cut by occlusion, range or field of view. The default, `false`
+    /// (never known), disables the end measurement ([`crate::config::ShapeConfig::ends`]).
+    fn is_free(&self, point_in_world: [f64; 2]) -> bool {
+        let _ = point_in_world;
+        false
+    }
 }
 
 impl<F: Fn([f64; 2]) -> Visibility> VisibilityQuery for F {
@@ -264,41 +312,64 @@ impl<'a> ScanVisibility<'a> {
     }
 }
 
-impl VisibilityQuery for ScanVisibility<'_> {
-    fn visibility(&self, point_in_world: [f64; 2]) -> Visibility {
+impl ScanVisibility<'_> {
+    /// The point's range (sensor frame) and the valid ranges of its beam and of its
+    /// `beams` neighbours (`None` for a beam without a valid return); `None` outside the
+    /// field of view.
+    fn beams_of(&self, point_in_world: [f64; 2]) -> Option<(f64, Vec<Option<f64>>)> {
         let scan = self.scan;
         let [x, y] = self.sensor_from_world.transform_point(point_in_world);
         let range = x.hypot(y);
         let bearing = y.atan2(x);
         let increment = scan.angle_increment;
         if !(range.is_finite() && increment.is_finite() && increment != 0.0) {
-            return Visibility::OutOfView;
+            return None;
         }
         let count = scan.ranges.len() as f64;
         let beam = [0.0, std::f64::consts::TAU, -std::f64::consts::TAU]
             .iter()
             .map(|turn| ((bearing + turn - scan.angle_min) / increment).round())
-            .find(|index| *index >= 0.0 && *index < count);
-        let Some(beam) = beam else {
+            .find(|index| *index >= 0.0 && *index < count)? as i64;
+        let spread = i64::from(self.beams);
+        let ranges = (beam - spread..=beam + spread)
+            .filter_map(|index| usize::try_from(index).ok())
+            .filter_map(|index| scan.ranges.get(index))
+            .map(|&measured| scan.is_valid_range(measured).then_some(f64::from(measured)))
+            .collect();
+        Some((range, ranges))
+    }
+
+    fn within_range(&self, range: f64) -> bool {
+        !(self.scan.range_max.is_finite() && range > self.scan.range_max)
+    }
+}
+
+impl VisibilityQuery for ScanVisibility<'_> {
+    fn visibility(&self, point_in_world: [f64; 2]) -> Visibility {
+        let Some((range, ranges)) = self.beams_of(point_in_world) else {
             return Visibility::OutOfView;
         };
-        let beam = beam as i64;
-        let spread = i64::from(self.beams);
-        let occluded = (beam - spread..=beam + spread).any(|index| {
-            usize::try_from(index)
-                .ok()
-                .and_then(|index| scan.ranges.get(index))
-                .is_some_and(|&measured| {
-                    scan.is_valid_range(measured) && f64::from(measured) + self.margin < range
-                })
-        });
+        let occluded = ranges
+            .iter()
+            .flatten()
+            .any(|measured| measured + self.margin < range);
         if occluded {
             Visibility::Occluded
-        } else if scan.range_max.is_finite() && range > scan.range_max {
+        } else if !self.within_range(range) {
             Visibility::OutOfView
         } else {
             Visibility::Visible
         }
+    }
+
+    fn is_free(&self, point_in_world: [f64; 2]) -> bool {
+        let Some((range, ranges)) = self.beams_of(point_in_world) else {
+            return false;
+        };
+        self.within_range(range)
+            && ranges
+                .iter()
+                .all(|measured| measured.is_none_or(|m| m > range + self.margin))
     }
 }
 
@@ -366,6 +437,55 @@ struct ShapeSnapshot {
     reference: Vector2<f64>,
     centroid: Vector2<f64>,
     template: ShapeTemplate,
+    /// The observation's extent along its axis when elongated, with whether each end
+    /// (low, high) was a true end.
+    ends: Option<(Ends, [bool; 2])>,
+}
+
+/// The ends of an elongated observation (along `axis`, or its own major axis) and whether
+/// the scan saw free space just beyond each.
+fn observed_ends<V: VisibilityQuery + ?Sized>(
+    observation: &Observation<'_>,
+    axis: Option<Vector2<f64>>,
+    config: &TrackingConfig,
+    visibility: &V,
+) -> Option<(Ends, [bool; 2])> {
+    if !config.shape.ends {
+        return None;
+    }
+    let ends = match axis {
+        Some(axis) => Ends::along(observation.points_in_world, axis)?,
+        None => Ends::of_elongated(
+            observation.points_in_world,
+            &observation.cov(),
+            config.shape.line_ratio,
+        )?,
+    };
+    let through = observation.mean();
+    let probe = config.shape.end_probe;
+    let low = ends.point_at(ends.low - probe, through);
+    let high = ends.point_at(ends.high + probe, through);
+    Some((
+        ends,
+        [
+            visibility.is_free([low.x, low.y]),
+            visibility.is_free([high.x, high.y]),
+        ],
+    ))
+}
+
+fn new_shape_snapshot<V: VisibilityQuery + ?Sized>(
+    reference: Vector2<f64>,
+    observation: &Observation<'_>,
+    config: &TrackingConfig,
+    visibility: &V,
+) -> ShapeSnapshot {
+    ShapeSnapshot {
+        reference,
+        centroid: observation.mean(),
+        template: ShapeTemplate::new(observation.points_in_world, &config.shape),
+        ends: observed_ends(observation, None, config, visibility),
+    }
 }
 
 /// One tracked object.
@@ -623,8 +743,12 @@ impl Tracker {
             self.last_stamp = Some(stamp);
         }
         let config = &self.config;
+        let velocity_cap = config.initial_velocity_sigma * config.initial_velocity_sigma;
         for track in &mut self.tracks {
             track.filter.predict(dt, config.acceleration_sigma);
+            track
+                .filter
+                .cap_covariance(MAX_POSITION_VARIANCE, velocity_cap);
             track.age = track.age.saturating_add(1);
             track.history <<= 1;
         }
@@ -633,20 +757,30 @@ impl Tracker {
         let floor_sq = config.min_measurement_sigma * config.min_measurement_sigma;
         let max_distance_sq = config.max_association_distance * config.max_association_distance;
         let mut pairs = Vec::new();
+        // Centroids and inflated covariances of the valid observations, once.
+        let candidates: Vec<(usize, Vector2<f64>, Matrix2<f64>)> = observations
+            .iter()
+            .enumerate()
+            .filter(|(_, observation)| observation.is_finite())
+            .map(|(o, observation)| {
+                (
+                    o,
+                    observation.mean(),
+                    observation.cov() * config.measurement_inflation,
+                )
+            })
+            .collect();
         for (t, track) in self.tracks.iter().enumerate() {
             let predicted = track.centroid_prediction();
             let base = track.filter.position_covariance()
                 + track.centroid.cov * config.measurement_inflation
                 + Matrix2::identity() * floor_sq;
-            for (o, observation) in observations.iter().enumerate() {
-                if !observation.is_finite() {
-                    continue;
-                }
-                let innovation = observation.mean() - predicted;
+            for &(o, mean, cov) in &candidates {
+                let innovation = mean - predicted;
                 if innovation.norm_squared() > max_distance_sq {
                     continue;
                 }
-                let s = base + observation.cov() * config.measurement_inflation;
+                let s = base + cov;
                 let distance = mahalanobis_sq(&innovation, &s);
                 if distance <= self.gate_threshold {
                     pairs.push((t, o, distance));
@@ -665,7 +799,7 @@ impl Tracker {
                 .iter()
                 .find(|p| p.0 == t && p.1 == o)
                 .map_or(0.0, |p| p.2);
-            let measurement = correct(track, observation, stamp, config);
+            let measurement = correct(track, observation, stamp, config, visibility);
             if let Some(flag) = track_assigned.get_mut(t) {
                 *flag = true;
             }
@@ -714,7 +848,7 @@ impl Tracker {
             {
                 continue;
             }
-            let track = birth(self.next_id, observation, stamp, config);
+            let track = birth(self.next_id, observation, stamp, config, visibility);
             self.next_id = self.next_id.saturating_add(1);
             if let Some(slot) = reports.get_mut(o) {
                 *slot = Some(report(
@@ -821,7 +955,13 @@ fn report(
     }
 }
 
-fn birth(id: u64, observation: &Observation<'_>, stamp: f64, config: &TrackingConfig) -> Track {
+fn birth<V: VisibilityQuery + ?Sized>(
+    id: u64,
+    observation: &Observation<'_>,
+    stamp: f64,
+    config: &TrackingConfig,
+    visibility: &V,
+) -> Track {
     let mean = observation.mean();
     let floor_sq = config.min_measurement_sigma * config.min_measurement_sigma;
     let position_cov =
@@ -833,12 +973,9 @@ fn birth(id: u64, observation: &Observation<'_>, stamp: f64, config: &TrackingCo
         .copy_from(&position_cov);
     covariance[(2, 2)] = velocity_var;
     covariance[(3, 3)] = velocity_var;
-    let shape =
-        (observation.points_in_world.len() >= config.shape.min_points).then(|| ShapeSnapshot {
-            reference: mean,
-            centroid: mean,
-            template: ShapeTemplate::new(observation.points_in_world, &config.shape),
-        });
+    let shape = (config.shape.enabled
+        && observation.points_in_world.len() >= config.shape.min_points)
+        .then(|| new_shape_snapshot(mean, observation, config, visibility));
     let mut track = Track {
         id,
         status: TrackStatus::Tentative,
@@ -869,11 +1006,12 @@ fn birth(id: u64, observation: &Observation<'_>, stamp: f64, config: &TrackingCo
 
 /// The Kalman update of `track` with `observation`: shape-aware displacement when the
 /// alignment succeeds, else the centroid's.
-fn correct(
+fn correct<V: VisibilityQuery + ?Sized>(
     track: &mut Track,
     observation: &Observation<'_>,
     stamp: f64,
     config: &TrackingConfig,
+    visibility: &V,
 ) -> Measurement {
     let inflation = config.measurement_inflation;
     let mean = observation.mean();
@@ -893,14 +1031,19 @@ fn correct(
                 initial,
                 &config.shape,
             )?;
-            Some((shape.reference + alignment.displacement, alignment))
+            Some((
+                shape.reference + alignment.displacement,
+                alignment,
+                shape.reference,
+                shape.ends,
+            ))
         })
     } else {
         None
     };
     let floor_sq = config.min_measurement_sigma * config.min_measurement_sigma;
     let measurement = match aligned {
-        Some((z, alignment)) => {
+        Some((z, alignment, shape_reference, shape_ends)) => {
             // Only the constrained components are measured (scalar updates along the
             // Hessian's axes), and an unconstrained axis is frozen: nothing is learnt
             // along a wall, not even through the noise in the wall's direction.
@@ -912,6 +1055,34 @@ fn correct(
                         axis.dot(&z),
                         variance * inflation + floor_sq,
                         frozen.as_ref(),
+                    );
+                }
+            }
+            // Along the unconstrained axis: the displacement of the true ends.
+            if let (Some(free), Some((then, then_true))) = (frozen, shape_ends)
+                && then.axis.dot(&free).abs() > 0.99
+                && let Some((now, now_true)) =
+                    observed_ends(observation, Some(then.axis), config, visibility)
+            {
+                let shifts = [
+                    (then_true[0] && now_true[0]).then_some(now.low - then.low),
+                    (then_true[1] && now_true[1]).then_some(now.high - then.high),
+                ];
+                let count = shifts.iter().flatten().count();
+                if count > 0 {
+                    let count = count as f64;
+                    let shift = shifts.iter().flatten().sum::<f64>() / count;
+                    let sigma = config.shape.end_sigma;
+                    let spacing = then.spacing.max(now.spacing);
+                    let variance = 2.0 * (sigma * sigma + spacing * spacing / 12.0) / count
+                        * inflation
+                        + floor_sq;
+                    let axis = then.axis;
+                    let _ = track.filter.update_projected(
+                        &axis,
+                        axis.dot(&shape_reference) + shift,
+                        variance,
+                        None,
                     );
                 }
             }
@@ -933,12 +1104,13 @@ fn correct(
         centroid: mean,
         cov: observation.cov(),
     };
-    if observation.points_in_world.len() >= config.shape.min_points {
-        track.shape = Some(ShapeSnapshot {
+    if config.shape.enabled && observation.points_in_world.len() >= config.shape.min_points {
+        track.shape = Some(new_shape_snapshot(
             reference,
-            centroid: mean,
-            template: ShapeTemplate::new(observation.points_in_world, &config.shape),
-        });
+            observation,
+            config,
+            visibility,
+        ));
     }
     track.hits = track.hits.saturating_add(1);
     track.history |= 1;
