@@ -163,7 +163,7 @@ impl DetectorConfig {
             },
             free_space: FreeSpaceConfig {
                 enabled: false,
-                baselines: vec![4, 12],
+                baselines: vec![4, 12, 24],
                 margin: 0.2,
                 margin_per_metre: 0.01,
                 evidence_rate: 0.3,
@@ -503,7 +503,7 @@ impl Default for OcclusionConfig {
 pub struct FreeSpaceConfig {
     /// Weigh the motion score by the evidence (default true).
     pub enabled: bool,
-    /// Test against the scans this many scans back (each ≥ 1; default 4 and 12).
+    /// Test against the scans this many scans back (each from 1 to 64; default 4, 12 and 24).
     pub baselines: Vec<usize>,
     /// A ray crossed a point when it returned beyond it by more than this plus
     /// `margin_per_metre` times the point's range, metres (default 0.2).
@@ -521,7 +521,7 @@ impl Default for FreeSpaceConfig {
     fn default() -> Self {
         Self {
             enabled: true,
-            baselines: vec![4, 12],
+            baselines: vec![4, 12, 24],
             margin: 0.2,
             margin_per_metre: 0.01,
             evidence_rate: 0.3,

@@ -23,10 +23,12 @@
 //! are missing (no return, REP 117) are no evidence either way.
 //!
 //! The tests run against the scans `baselines` scans back (several baselines: a walker
-//! moves 0.13 m in 4 scans at 37.5 Hz, less than the margin, but 0.4 m in 12). A
-//! cluster's *violation fraction* is the share of its checked tests that are
-//! violations; a track's *evidence* is the running mean of its clusters' fractions
-//! (exponential, rate `evidence_rate`).
+//! moves 0.13 m in 4 scans at 37.5 Hz, less than the margin, but 0.4 m in 12 and 0.8 m
+//! in 24). A cluster's *violation fraction* is the largest, over the baselines, share of
+//! a baseline's checked tests that are violations (a baseline too short for the object's
+//! speed finds its points where they were: it must not dilute the longer ones); a
+//! track's *evidence* is the running mean of its clusters' fractions (exponential, rate
+//! `evidence_rate`).
 //!
 //! Margins grow with range: `margin + margin_per_metre · r`, for the rotation error of the
 //! registration chain (2 mrad at 30 m is 6 cm).
@@ -127,19 +129,20 @@ impl FreeSpace {
         current: &ScanRays,
         config: &FreeSpaceConfig,
     ) -> Option<f64> {
-        let (mut free, mut checked) = (0usize, 0usize);
-        let mut count = |test: RayTest| match test {
-            RayTest::Free => {
-                free += 1;
-                checked += 1;
-            }
-            RayTest::Occupied => checked += 1,
-            RayTest::Unknown => {}
-        };
         let history = track_id.and_then(|id| self.track_points.get(&id));
+        let mut largest: Option<f64> = None;
         for &baseline in &config.baselines {
             let Some(age) = baseline.checked_sub(1) else {
                 continue;
+            };
+            let (mut free, mut checked) = (0usize, 0usize);
+            let mut count = |test: RayTest| match test {
+                RayTest::Free => {
+                    free += 1;
+                    checked += 1;
+                }
+                RayTest::Occupied => checked += 1,
+                RayTest::Unknown => {}
             };
             if let Some(earlier) = self.scans.get(age) {
                 for point in points_in_world {
@@ -151,8 +154,12 @@ impl FreeSpace {
                     count(current.test(*point, config));
                 }
             }
+            if checked > 0 {
+                let fraction = free as f64 / checked as f64;
+                largest = Some(largest.map_or(fraction, |l: f64| l.max(fraction)));
+            }
         }
-        (checked > 0).then(|| free as f64 / checked as f64)
+        largest
     }
 
     /// Updates a track's evidence with a cluster's violation fraction and returns it;
