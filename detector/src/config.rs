@@ -93,6 +93,26 @@ impl DetectorConfig {
                     translation_step: 0.1,
                     max_points: 90,
                 },
+                degeneracy_eigenvalue_threshold: 0.0,
+                global_alignment: GlobalAlignmentConfig {
+                    enabled: false,
+                    rotation_range: 45f64.to_radians(),
+                    rotation_step: 1.5f64.to_radians(),
+                    translation_range: 1.6,
+                    resolution: 0.1,
+                    block_cells: 8,
+                    max_range: 30.0,
+                    max_points: 100,
+                    refine_gate: 0.5,
+                },
+                failure: FailureConfig {
+                    enabled: false,
+                    min_inlier_fraction: 0.5,
+                    max_rmse: 0.15,
+                    max_translation: 3.0,
+                    max_rotation: std::f64::consts::FRAC_PI_2,
+                    jump_margin: 0.3,
+                },
             },
             noise: NoiseConfig {
                 range_sigma: 0.01,
@@ -211,6 +231,22 @@ pub struct RegistrationConfig {
     pub normal_max_distance: f64,
     /// Optional coarse global search before ICP, for large motions without a prior.
     pub coarse_search: CoarseSearchConfig,
+    /// Degeneracy-aware solving (solution remapping, Zhang, Kaess and Singh 2016): in each
+    /// point-to-line Gauss–Newton step, directions of the Hessian (in x, y metres and θ
+    /// radians) whose eigenvalue is below this are not updated, so the estimate keeps the
+    /// initial guess's component there (a street's facades then no longer pull the
+    /// forward motion to zero). The unit is that of one perfectly informative
+    /// point-to-line residual (`n nᵀ` with a unit normal): 4 means "fewer than about four
+    /// returns on a surface across the direction". Default 4; 0 disables it (the paper).
+    pub degeneracy_eigenvalue_threshold: f64,
+    /// Global initial alignment without a prior (multi-resolution correlative scan
+    /// matching, [`crate::align`]), used when there is no prior and after a detected
+    /// failure. Default on; the paper preset has it off.
+    pub global_alignment: GlobalAlignmentConfig,
+    /// Failure detection: which registrations are implausible (then re-acquired with the
+    /// global alignment and, when still implausible, reported as not converged). Default
+    /// on; the paper preset has it off.
+    pub failure: FailureConfig,
 }
 
 impl Default for RegistrationConfig {
@@ -228,6 +264,83 @@ impl Default for RegistrationConfig {
             normal_neighbours: 2,
             normal_max_distance: 0.5,
             coarse_search: CoarseSearchConfig::default(),
+            degeneracy_eigenvalue_threshold: 4.0,
+            global_alignment: GlobalAlignmentConfig::default(),
+            failure: FailureConfig::default(),
+        }
+    }
+}
+
+/// Multi-resolution correlative scan matching (Olson 2009) over a window of rotations and
+/// translations around a centre pose, then refined by ICP. Beyond the paper.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GlobalAlignmentConfig {
+    /// Use it (without a prior, after a failure, when prior and data disagree).
+    pub enabled: bool,
+    /// Rotations searched: centre ± this, radians.
+    pub rotation_range: f64,
+    /// Rotation step, radians.
+    pub rotation_step: f64,
+    /// Translations searched: centre ± this along x and y, metres.
+    pub translation_range: f64,
+    /// Cell size of the fine likelihood grid (also the translation step), metres.
+    pub resolution: f64,
+    /// Side of the coarse grid's max-pooled blocks, in fine cells.
+    pub block_cells: usize,
+    /// Only returns within this range of the sensor are matched, metres (bounds the grid).
+    pub max_range: f64,
+    /// At most this many current points (evenly subsampled in beam order) are scored.
+    pub max_points: usize,
+    /// The outlier gate of the ICP refinement starts here, metres (the alignment's error).
+    pub refine_gate: f64,
+}
+
+impl Default for GlobalAlignmentConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            rotation_range: 45f64.to_radians(),
+            rotation_step: 1.5f64.to_radians(),
+            translation_range: 1.6,
+            resolution: 0.1,
+            block_cells: 8,
+            max_range: 30.0,
+            max_points: 100,
+            refine_gate: 0.5,
+        }
+    }
+}
+
+/// When a registration is a failure. Beyond the paper.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FailureConfig {
+    /// Check registrations (and re-acquire failed ones with the global alignment).
+    pub enabled: bool,
+    /// A failure below this fraction of current points with an inlier correspondence.
+    pub min_inlier_fraction: f64,
+    /// A failure above this inlier RMSE, metres.
+    pub max_rmse: f64,
+    /// The largest plausible translation between consecutive scans, metres.
+    pub max_translation: f64,
+    /// The largest plausible rotation between consecutive scans, radians.
+    pub max_rotation: f64,
+    /// Prior and data disagree when the estimate moved farther than the prior's expected
+    /// error plus this from the initial guess (translation plus 10 m × rotation), metres:
+    /// the global alignment is then consulted.
+    pub jump_margin: f64,
+}
+
+impl Default for FailureConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            min_inlier_fraction: 0.5,
+            max_rmse: 0.15,
+            max_translation: 3.0,
+            max_rotation: std::f64::consts::FRAC_PI_2,
+            jump_margin: 0.3,
         }
     }
 }
@@ -552,6 +665,52 @@ impl DetectorConfig {
             coarse.translation_step,
         )?;
         at_least_one("registration.coarse_search.max_points", coarse.max_points)?;
+        non_negative(
+            "registration.degeneracy_eigenvalue_threshold",
+            registration.degeneracy_eigenvalue_threshold,
+        )?;
+        let global = &registration.global_alignment;
+        non_negative(
+            "registration.global_alignment.rotation_range",
+            global.rotation_range,
+        )?;
+        positive(
+            "registration.global_alignment.rotation_step",
+            global.rotation_step,
+        )?;
+        non_negative(
+            "registration.global_alignment.translation_range",
+            global.translation_range,
+        )?;
+        positive(
+            "registration.global_alignment.resolution",
+            global.resolution,
+        )?;
+        at_least_one(
+            "registration.global_alignment.block_cells",
+            global.block_cells,
+        )?;
+        positive("registration.global_alignment.max_range", global.max_range)?;
+        at_least_one(
+            "registration.global_alignment.max_points",
+            global.max_points,
+        )?;
+        positive(
+            "registration.global_alignment.refine_gate",
+            global.refine_gate,
+        )?;
+        let failure = &registration.failure;
+        non_negative(
+            "registration.failure.min_inlier_fraction",
+            failure.min_inlier_fraction,
+        )?;
+        positive("registration.failure.max_rmse", failure.max_rmse)?;
+        positive(
+            "registration.failure.max_translation",
+            failure.max_translation,
+        )?;
+        positive("registration.failure.max_rotation", failure.max_rotation)?;
+        non_negative("registration.failure.jump_margin", failure.jump_margin)?;
         non_negative("noise.range_sigma", self.noise.range_sigma)?;
         non_negative("noise.bearing_sigma", self.noise.bearing_sigma)?;
         positive("association.max_distance", self.association.max_distance)?;

@@ -41,6 +41,7 @@
 
 #![warn(missing_docs)]
 
+pub mod align;
 pub mod associate;
 pub mod config;
 pub mod gate;

@@ -37,6 +37,7 @@
 
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
+use crate::align::{LikelihoodGrid, align, sample_points};
 use crate::config::{CoarseSearchConfig, IcpMethod, RegistrationConfig};
 use crate::result::Registration;
 use crate::scan::{Pose2, wrap_angle};
@@ -48,6 +49,8 @@ pub struct ReferenceScan {
     points: Vec<[f64; 2]>,
     normals: Vec<Option<[f64; 2]>>,
     tree: PointTree,
+    /// The likelihood grid of the global alignment (when enabled).
+    grid: Option<LikelihoodGrid>,
 }
 
 impl ReferenceScan {
@@ -66,10 +69,16 @@ impl ReferenceScan {
             config.normal_max_distance,
         );
         let tree = PointTree::new(&points);
+        let grid = if config.global_alignment.enabled {
+            LikelihoodGrid::new(&points, &config.global_alignment)
+        } else {
+            None
+        };
         ReferenceScan {
             points,
             normals,
             tree,
+            grid,
         }
     }
 
@@ -196,16 +205,135 @@ pub fn register_with_prior(
     if config.coarse_search.enabled {
         estimate = coarse_search(reference, &current, estimate, &config.coarse_search);
     }
+    let global = &config.global_alignment;
+    let grid = reference.grid.as_ref().filter(|_| global.enabled);
+    let Some(grid) = grid else {
+        let mut registration = icp(
+            reference,
+            &current,
+            estimate,
+            gate_start,
+            prior_spread,
+            config,
+        );
+        if config.failure.enabled {
+            registration.converged &= plausible(&registration, config);
+        }
+        return Some(registration);
+    };
+    let samples = sample_points(&current, global);
+    let refine_gate = global.refine_gate.clamp(
+        config.min_correspondence_distance,
+        config
+            .max_correspondence_distance
+            .max(config.min_correspondence_distance),
+    );
+    // Global alignment around `centre`, refined by ICP.
+    let acquire = |centre: Pose2| {
+        let alignment = align(grid, &samples, centre, global)?;
+        let mut registration = icp(
+            reference,
+            &current,
+            alignment.previous_from_current,
+            refine_gate,
+            prior_spread,
+            config,
+        );
+        registration.global_alignment = true;
+        Some(registration)
+    };
+    let score =
+        |registration: &Registration| grid.score(&samples, &registration.previous_from_current);
+    let no_prior = !prior_spread.is_finite();
+    let mut best = if no_prior { acquire(estimate) } else { None };
+    let mut best = match best.take() {
+        Some(registration) => registration,
+        None => icp(
+            reference,
+            &current,
+            estimate,
+            gate_start,
+            prior_spread,
+            config,
+        ),
+    };
+    let suspicious = !best.converged
+        || !plausible(&best, config)
+        || (!no_prior && jumped(&estimate, &best.previous_from_current, prior_spread, config));
+    if config.failure.enabled && suspicious {
+        // Re-acquire: around the prior, and around no motion (the prior may be wrong).
+        let mut best_score = score(&best);
+        let mut centres = vec![estimate];
+        if estimate.translation_norm() > 0.5 * global.translation_range
+            || estimate.theta.abs() > 0.5 * global.rotation_range
+        {
+            centres.push(Pose2::IDENTITY);
+        }
+        for centre in centres {
+            if no_prior && centre == estimate {
+                continue;
+            }
+            if let Some(candidate) = acquire(centre) {
+                let candidate_score = score(&candidate);
+                let candidate_ok = candidate.converged && plausible(&candidate, config);
+                let best_ok = best.converged && plausible(&best, config);
+                if (candidate_ok && !best_ok)
+                    || (candidate_ok == best_ok && candidate_score > best_score)
+                {
+                    best = candidate;
+                    best_score = candidate_score;
+                }
+            }
+        }
+    }
+    if config.failure.enabled {
+        best.converged &= plausible(&best, config);
+    }
+    Some(best)
+}
 
+/// Whether a registration is plausible: enough inliers, a small residual, and a motion a
+/// vehicle can make between two scans.
+fn plausible(registration: &Registration, config: &RegistrationConfig) -> bool {
+    let failure = &config.failure;
+    let motion = &registration.previous_from_current;
+    registration.inlier_fraction >= failure.min_inlier_fraction
+        && registration.rmse <= failure.max_rmse
+        && motion.translation_norm() <= failure.max_translation
+        && motion.theta.abs() <= failure.max_rotation
+}
+
+/// Lever arm converting a rotation into metres for the jump test, metres.
+const JUMP_LEVER_ARM: f64 = 10.0;
+
+/// Whether the estimate moved farther from the guess than the guess's expected error.
+fn jumped(guess: &Pose2, estimate: &Pose2, prior_spread: f64, config: &RegistrationConfig) -> bool {
+    let deviation = Pose2::relative(guess, estimate);
+    let distance = deviation.translation_norm() + deviation.theta.abs() * JUMP_LEVER_ARM;
+    distance > prior_spread + config.failure.jump_margin
+}
+
+/// ICP from `initial` (see the module documentation).
+fn icp(
+    reference: &ReferenceScan,
+    current: &[[f64; 2]],
+    initial: Pose2,
+    gate_start: f64,
+    prior_spread: f64,
+    config: &RegistrationConfig,
+) -> Registration {
+    let min_pairs = config.min_correspondences.max(3);
+    let mut estimate = initial;
     let mut pairs: Vec<Pair> = Vec::with_capacity(current.len());
     let mut distances: Vec<f64> = Vec::with_capacity(current.len());
     let mut converged = false;
     let mut iterations = 0u32;
     let mut statistics = InlierStatistics::default();
+    let mut kept: Vec<Pair> = Vec::new();
     while iterations < config.max_iterations {
         iterations += 1;
         pairs.clear();
-        for point in &current {
+        for point in current {
             let mapped = estimate.transform_point(*point);
             if let Some((index, distance_sq)) = reference.tree.nearest(&mapped) {
                 let distance = distance_sq.sqrt();
@@ -243,12 +371,16 @@ pub fn register_with_prior(
         let gate_settled = pairs.iter().all(|pair| pair.distance <= final_gate);
         if pairs.len() < min_pairs {
             statistics = InlierStatistics::default();
+            kept.clear();
             break;
         }
         statistics = InlierStatistics::of(&pairs, reference, current.len());
+        kept.clone_from(&pairs);
         let update = match config.method {
             IcpMethod::PointToPoint => point_to_point_update(&pairs, reference),
-            IcpMethod::PointToLine => point_to_line_update(&pairs, reference),
+            IcpMethod::PointToLine => {
+                point_to_line_update(&pairs, reference, config.degeneracy_eigenvalue_threshold)
+            }
         };
         let Some(update) = update.filter(Pose2::is_finite) else {
             break;
@@ -266,14 +398,118 @@ pub fn register_with_prior(
             break;
         }
     }
-    Some(Registration {
+    let uncertainty = Uncertainty::of(&kept, reference, config, prior_spread);
+    Registration {
         previous_from_current: estimate,
         rmse: statistics.rmse,
         iterations,
         converged,
         degeneracy: statistics.degeneracy,
         inlier_fraction: statistics.inlier_fraction,
-    })
+        covariance: uncertainty.covariance,
+        degenerate: uncertainty.degenerate_direction.is_some(),
+        degenerate_direction: uncertainty.degenerate_direction,
+        global_alignment: false,
+    }
+}
+
+/// The registration's covariance and least-constrained direction (see
+/// [`Registration::covariance`]).
+struct Uncertainty {
+    covariance: [[f64; 3]; 3],
+    degenerate_direction: Option<[f64; 3]>,
+}
+
+impl Uncertainty {
+    /// Residual variance floor, m² (1 cm: the range noise of a laser scanner).
+    const VARIANCE_FLOOR: f64 = 1e-4;
+
+    fn of(
+        pairs: &[Pair],
+        reference: &ReferenceScan,
+        config: &RegistrationConfig,
+        prior_spread: f64,
+    ) -> Uncertainty {
+        // Variance of an unconstrained direction: the prior's (a third of its spread
+        // squared), or 1 (m² or rad²) when there is no prior.
+        let prior_variance = if prior_spread.is_finite() {
+            (prior_spread / 3.0).powi(2).max(Self::VARIANCE_FLOOR)
+        } else {
+            1.0
+        };
+        let mut hessian = Matrix3::zeros();
+        let mut residual_sq = 0.0;
+        let mut rows = 0usize;
+        for pair in pairs {
+            let Some(a) = reference.points.get(pair.reference) else {
+                continue;
+            };
+            let q = pair.current_in_reference;
+            let normal = match config.method {
+                IcpMethod::PointToLine => reference.normals.get(pair.reference).copied().flatten(),
+                IcpMethod::PointToPoint => None,
+            };
+            let mut add = |n: [f64; 2]| {
+                let residual = n[0] * (q[0] - a[0]) + n[1] * (q[1] - a[1]);
+                let jacobian = Vector3::new(n[0], n[1], -n[0] * q[1] + n[1] * q[0]);
+                hessian += jacobian * jacobian.transpose();
+                residual_sq += residual * residual;
+                rows += 1;
+            };
+            match normal {
+                Some(n) => add(n),
+                None => {
+                    add([1.0, 0.0]);
+                    add([0.0, 1.0]);
+                }
+            }
+        }
+        if rows < 3 {
+            let v = prior_variance;
+            return Uncertainty {
+                covariance: [[v, 0.0, 0.0], [0.0, v, 0.0], [0.0, 0.0, v]],
+                degenerate_direction: None,
+            };
+        }
+        let variance = (residual_sq / (rows - 3).max(1) as f64).max(Self::VARIANCE_FLOOR);
+        let threshold = config.degeneracy_eigenvalue_threshold;
+        let eigen = hessian.symmetric_eigen();
+        let mut covariance = Matrix3::zeros();
+        let mut smallest: Option<(f64, Vector3<f64>)> = None;
+        for (index, &lambda) in eigen.eigenvalues.iter().enumerate() {
+            let v: Vector3<f64> = eigen.eigenvectors.column(index).into_owned();
+            let c = if lambda >= threshold && lambda > 0.0 {
+                variance / lambda
+            } else {
+                (variance / lambda.max(f64::MIN_POSITIVE))
+                    .min(prior_variance.max(variance / threshold.max(f64::MIN_POSITIVE)))
+            };
+            covariance += v * v.transpose() * c;
+            if smallest.is_none_or(|(s, _)| lambda < s) {
+                smallest = Some((lambda, v));
+            }
+        }
+        let degenerate_direction = smallest
+            .filter(|(lambda, _)| threshold > 0.0 && *lambda < threshold)
+            .map(|(_, v)| {
+                // Deterministic sign: the largest component positive.
+                let largest = v
+                    .iter()
+                    .copied()
+                    .fold(0.0f64, |m, c| if c.abs() > m.abs() { c } else { m });
+                let v = if largest < 0.0 { -v } else { v };
+                [v.x, v.y, v.z]
+            });
+        let c = covariance;
+        Uncertainty {
+            covariance: [
+                [c[(0, 0)], c[(0, 1)], c[(0, 2)]],
+                [c[(1, 0)], c[(1, 1)], c[(1, 2)]],
+                [c[(2, 0)], c[(2, 1)], c[(2, 2)]],
+            ],
+            degenerate_direction,
+        }
+    }
 }
 
 /// `clamp(factor × median distance, floor, max)` over the pairs, where the floor starts at
@@ -388,8 +624,15 @@ const MAX_STEP_TRANSLATION: f64 = 0.5;
 const MAX_STEP_ROTATION: f64 = 0.25;
 
 /// One damped Gauss–Newton step on point-to-line residuals `nᵢ · (R qᵢ + t − aᵢ)`,
-/// linearised at the identity.
-fn point_to_line_update(pairs: &[Pair], reference: &ReferenceScan) -> Option<Pose2> {
+/// linearised at the identity. With a positive `degeneracy_threshold`, the step is
+/// solved in the Hessian's eigenbasis and is zero along eigenvectors whose eigenvalue is
+/// below the threshold (solution remapping): the estimate keeps its current (the initial
+/// guess's) component in the directions the geometry does not constrain.
+fn point_to_line_update(
+    pairs: &[Pair],
+    reference: &ReferenceScan,
+    degeneracy_threshold: f64,
+) -> Option<Pose2> {
     let mut hessian = Matrix3::zeros();
     let mut gradient = Vector3::zeros();
     let mut add_row = |normal: [f64; 2], q: [f64; 2], a: [f64; 2]| {
@@ -409,9 +652,21 @@ fn point_to_line_update(pairs: &[Pair], reference: &ReferenceScan) -> Option<Pos
             }
         }
     }
-    let damping = 1e-9 * hessian.trace() + 1e-12;
-    hessian += Matrix3::identity() * damping;
-    let step = hessian.cholesky()?.solve(&(-gradient));
+    let step = if degeneracy_threshold > 0.0 {
+        let eigen = hessian.symmetric_eigen();
+        let mut step = Vector3::zeros();
+        for (index, &lambda) in eigen.eigenvalues.iter().enumerate() {
+            if lambda >= degeneracy_threshold {
+                let v = eigen.eigenvectors.column(index);
+                step -= v * (v.dot(&gradient) / lambda);
+            }
+        }
+        step
+    } else {
+        let damping = 1e-9 * hessian.trace() + 1e-12;
+        hessian += Matrix3::identity() * damping;
+        hessian.cholesky()?.solve(&(-gradient))
+    };
     // Trust region: a linearised step is only valid for small motions; a poorly
     // constrained direction must not throw the estimate away.
     let translation = step.x.hypot(step.y);

@@ -42,6 +42,23 @@ pub struct Registration {
     pub degeneracy: f64,
     /// Fraction of current points with an inlier correspondence.
     pub inlier_fraction: f64,
+    /// Covariance of `previous_from_current` in (x m, y m, θ rad): the residual variance
+    /// times the inverse of the Gauss–Newton Hessian at the solution; along an
+    /// unconstrained (degenerate) direction, where the estimate kept the prior, the
+    /// prior's variance (1 without a prior).
+    #[serde(default)]
+    pub covariance: [[f64; 3]; 3],
+    /// Whether some direction of the motion is not constrained by the geometry (an
+    /// eigenvalue of the Hessian below `degeneracy_eigenvalue_threshold`).
+    #[serde(default)]
+    pub degenerate: bool,
+    /// The least-constrained direction (unit vector in x, y, θ) when degenerate.
+    #[serde(default)]
+    pub degenerate_direction: Option<[f64; 3]>,
+    /// Whether the estimate came from the global alignment (no prior, or a re-acquisition
+    /// after the prior failed).
+    #[serde(default)]
+    pub global_alignment: bool,
 }
 
 /// A cluster of the current (merged) point set, in the current scan's sensor frame.

@@ -3,7 +3,7 @@
 
 use detector::config::{InitialGuess, RegistrationConfig};
 use detector::io::RecordedScan;
-use detector::register::{ReferenceScan, register};
+use detector::register::{ReferenceScan, register, register_with_prior};
 use detector::scan::{Pose2, wrap_angle};
 
 /// Outcome of registering every consecutive pair of a recording.
@@ -21,6 +21,12 @@ pub struct PairScores {
     pub median_translation_error: f64,
     /// Median rotation error, radians.
     pub median_rotation_error: f64,
+    /// 95th percentile translation error, metres.
+    pub p95_translation_error: f64,
+    /// 95th percentile rotation error, radians.
+    pub p95_rotation_error: f64,
+    /// Pairs whose estimate came from the global alignment.
+    pub global_alignments: usize,
 }
 
 impl PairScores {
@@ -33,6 +39,12 @@ impl PairScores {
 /// Registers scan k against scan k − 1 for every k and counts the pairs whose estimate is
 /// within `translation_tolerance` (m) and `rotation_tolerance` (rad) of
 /// `reference_pose[k−1]⁻¹ ∘ reference_pose[k]`.
+///
+/// The prior's spread is passed as the pipeline does: unknown (`+inf`, so the global
+/// alignment runs when enabled) without a prior, at the first pair and after a failed
+/// registration; otherwise three RMS deviations of the converged estimates from their
+/// guesses (translation + 10 m × rotation) for the constant-velocity guess, and the
+/// maximum correspondence distance for odometry (as [`register`] does).
 pub fn score_pairs(
     scans: &[RecordedScan],
     config: &RegistrationConfig,
@@ -48,6 +60,8 @@ pub fn score_pairs(
     let mut rotation_errors = Vec::new();
     let mut iterations = 0u64;
     let mut last_motion = Pose2::IDENTITY;
+    let mut lost = true;
+    let (mut deviation_sq, mut deviations) = (0.0f64, 0u32);
     for k in 1..scans.len() {
         let (previous, current) = (&scans[k - 1], &scans[k]);
         let guess = match config.initial_guess {
@@ -59,12 +73,43 @@ pub fn score_pairs(
             },
         };
         let reference = ReferenceScan::new(&points[k - 1], config);
-        let registration = register(&reference, &points[k], guess, config);
+        let robust = config.global_alignment.enabled || config.failure.enabled;
+        let registration = if !robust {
+            register(&reference, &points[k], guess, config)
+        } else {
+            let (guess_used, spread) = match config.initial_guess {
+                InitialGuess::Identity => (Pose2::IDENTITY, f64::INFINITY),
+                InitialGuess::ConstantVelocity if lost || deviations == 0 => {
+                    (Pose2::IDENTITY, f64::INFINITY)
+                }
+                InitialGuess::ConstantVelocity => {
+                    (guess, 3.0 * (deviation_sq / f64::from(deviations)).sqrt())
+                }
+                InitialGuess::Odometry => (guess, config.max_correspondence_distance),
+            };
+            let registration =
+                register_with_prior(&reference, &points[k], guess_used, spread, config);
+            if let Some(r) = registration.filter(|r| r.converged)
+                && !lost
+                && config.initial_guess == InitialGuess::ConstantVelocity
+            {
+                let d = Pose2::relative(&guess_used, &r.previous_from_current);
+                let e = d.translation_norm() + 10.0 * d.theta.abs();
+                deviation_sq += e * e;
+                deviations += 1;
+            }
+            lost = !registration.is_some_and(|r| r.converged);
+            if lost {
+                (deviation_sq, deviations) = (0.0, 0);
+            }
+            registration
+        };
         let estimate = registration.map_or(guess, |r| r.previous_from_current);
         last_motion = estimate;
         if let Some(r) = registration {
             iterations += u64::from(r.iterations);
             scores.converged += usize::from(r.converged);
+            scores.global_alignments += usize::from(r.global_alignment);
         }
         let (Some(a), Some(b)) = (previous.reference_pose, current.reference_pose) else {
             continue;
@@ -85,6 +130,14 @@ pub fn score_pairs(
     };
     scores.median_translation_error = median(&mut translation_errors);
     scores.median_rotation_error = median(&mut rotation_errors);
+    let p95 = |values: &[f64]| {
+        values
+            .get((values.len() * 95 / 100).min(values.len().saturating_sub(1)))
+            .copied()
+            .unwrap_or(f64::NAN)
+    };
+    scores.p95_translation_error = p95(&translation_errors);
+    scores.p95_rotation_error = p95(&rotation_errors);
     scores.mean_iterations = iterations as f64 / (scans.len().saturating_sub(1)).max(1) as f64;
     scores
 }

@@ -1,0 +1,77 @@
+//! Scan-to-scan registration on recorded or simulated logs, scored against their reference
+//! poses: the fraction of consecutive pairs within 10 cm and 2°, median and p95 errors and
+//! pairs per second, for the paper preset's registration and the default one, without a
+//! prior (identity), with the constant-velocity guess and with odometry.
+//!
+//! ```text
+//! cargo run --release -p urbanscan-detector --example registration_logs -- LOG.jsonl.gz...
+//! ```
+
+#[path = "../tests/common/registration_eval.rs"]
+mod registration_eval;
+
+use std::time::Instant;
+
+use detector::DetectorConfig;
+use detector::config::{InitialGuess, RegistrationConfig};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let paths: Vec<String> = std::env::args().skip(1).collect();
+    let presets: Vec<(&str, RegistrationConfig)> = vec![
+        ("paper", DetectorConfig::paper().registration),
+        ("default", RegistrationConfig::default()),
+    ];
+    let only = std::env::var("PRESET").ok();
+    let guesses = std::env::var("GUESS").ok();
+    println!(
+        "| log | registration | initial guess | within 10 cm & 2° | median (cm, °) | p95 (cm, °) | global | converged | pairs/s |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for path in &paths {
+        let scans = detector::io::read_all(path)?;
+        let name = std::path::Path::new(path)
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or(path)
+            .trim_end_matches(".jsonl.gz")
+            .to_owned();
+        for (preset, base) in &presets {
+            if only.as_deref().is_some_and(|o| o != *preset) {
+                continue;
+            }
+            for guess in [
+                InitialGuess::Identity,
+                InitialGuess::ConstantVelocity,
+                InitialGuess::Odometry,
+            ] {
+                if guesses
+                    .as_deref()
+                    .is_some_and(|g| !g.contains(&format!("{guess:?}")))
+                {
+                    continue;
+                }
+                let config = RegistrationConfig {
+                    initial_guess: guess,
+                    ..base.clone()
+                };
+                let start = Instant::now();
+                let s = registration_eval::score_pairs(&scans, &config, 0.10, 2f64.to_radians());
+                let elapsed = start.elapsed().as_secs_f64();
+                println!(
+                    "| {name} | {preset} | {guess:?} | {:.1} % ({}/{}) | {:.1}, {:.2} | {:.1}, {:.2} | {} | {} | {:.0} |",
+                    100.0 * s.fraction_within(),
+                    s.within,
+                    s.pairs,
+                    100.0 * s.median_translation_error,
+                    s.median_rotation_error.to_degrees(),
+                    100.0 * s.p95_translation_error,
+                    s.p95_rotation_error.to_degrees(),
+                    s.global_alignments,
+                    s.converged,
+                    s.pairs as f64 / elapsed.max(1e-9),
+                );
+            }
+        }
+    }
+    Ok(())
+}
