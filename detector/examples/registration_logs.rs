@@ -50,10 +50,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 {
                     continue;
                 }
-                let config = RegistrationConfig {
+                let mut config = RegistrationConfig {
                     initial_guess: guess,
                     ..base.clone()
                 };
+                if let Ok(knobs) = std::env::var("ALIGN") {
+                    let v: Vec<f64> = knobs.split(',').filter_map(|k| k.parse().ok()).collect();
+                    let global = &mut config.global_alignment;
+                    if let [factor, levels, points, ..] = v[..] {
+                        global.block_cells = factor as usize;
+                        global.levels = levels as usize;
+                        global.max_points = points as usize;
+                    }
+                }
                 let start = Instant::now();
                 let s = registration_eval::score_pairs(&scans, &config, 0.10, 2f64.to_radians());
                 let elapsed = start.elapsed().as_secs_f64();

@@ -40,16 +40,18 @@ fn kernel(d2: i64) -> u8 {
 }
 
 /// The reference scan rasterised for correlative matching: the fine likelihood grid and
-/// its max-pooled coarse bound.
+/// its max-pooled coarser levels.
 #[derive(Clone, Debug)]
 pub struct LikelihoodGrid {
     origin: [f64; 2],
     resolution: f64,
     width: i64,
     height: i64,
-    block: i64,
-    fine: Vec<u8>,
-    coarse: Vec<u8>,
+    /// Level `l` bounds blocks of `blocks[l]` fine cells squared (`blocks[0] = 1`: the
+    /// fine grid), each cell `(i, j)` the maximum of the fine grid over
+    /// `[i, i + b) × [j, j + b)`.
+    blocks: Vec<i64>,
+    levels: Vec<Vec<u8>>,
 }
 
 impl LikelihoodGrid {
@@ -78,10 +80,19 @@ impl LikelihoodGrid {
         if !(min_x.is_finite() && max_x.is_finite()) {
             return None;
         }
-        let block = config.block_cells.clamp(1, 64) as i64;
-        // Margin: the kernel on both sides, and a block below the points (coarse cells
-        // there bound fine cells inside).
-        let margin = (KERNEL_RADIUS + block + 1) as f64 * resolution;
+        let factor = config.block_cells.clamp(1, 16) as i64;
+        let mut blocks = vec![1i64];
+        for _ in 1..config.levels.clamp(1, 4) {
+            let next = blocks.last().copied().unwrap_or(1) * factor;
+            if next > 256 {
+                break;
+            }
+            blocks.push(next);
+        }
+        let largest = blocks.last().copied().unwrap_or(1);
+        // Margin: the kernel on both sides, and a largest block below the points (coarse
+        // cells there bound fine cells inside).
+        let margin = (KERNEL_RADIUS + largest + 1) as f64 * resolution;
         let origin = [min_x - margin, min_y - margin];
         let width_f = ((max_x - min_x + 2.0 * margin) / resolution).ceil() + 1.0;
         let height_f = ((max_y - min_y + 2.0 * margin) / resolution).ceil() + 1.0;
@@ -90,37 +101,44 @@ impl LikelihoodGrid {
         }
         let (width, height) = (width_f as i64, height_f as i64);
         let cells = (width * height) as usize;
-        let mut fine = vec![0u8; cells];
-        let mut coarse = vec![0u8; cells];
+        let mut levels: Vec<Vec<u8>> = blocks.iter().map(|_| vec![0u8; cells]).collect();
         for p in near() {
             let cx = ((p[0] - origin[0]) / resolution).floor() as i64;
             let cy = ((p[1] - origin[1]) / resolution).floor() as i64;
-            for dy in -KERNEL_RADIUS..=KERNEL_RADIUS {
-                for dx in -KERNEL_RADIUS..=KERNEL_RADIUS {
-                    let value = kernel(dx * dx + dy * dy);
-                    let (x, y) = (cx + dx, cy + dy);
-                    if value > 0
-                        && (0..width).contains(&x)
-                        && (0..height).contains(&y)
-                        && let Some(cell) = fine.get_mut((y * width + x) as usize)
-                    {
-                        *cell = (*cell).max(value);
+            for (&block, grid) in blocks.iter().zip(levels.iter_mut()) {
+                // Cell (i, j) bounds the fine block [i, i + b) × [j, j + b): its value
+                // from this return is the kernel at the block's offset nearest to the
+                // return.
+                for j in (cy - KERNEL_RADIUS - block + 1)..=(cy + KERNEL_RADIUS) {
+                    if !(0..height).contains(&j) {
+                        continue;
                     }
-                }
-            }
-            // Coarse cell (i, j) bounds the fine block [i, i + w) × [j, j + w): its value
-            // from this return is the kernel at the block's offset nearest to the return.
-            for j in (cy - KERNEL_RADIUS - block + 1)..=(cy + KERNEL_RADIUS) {
-                let dy = nearest_offset(cy, j, block);
-                for i in (cx - KERNEL_RADIUS - block + 1)..=(cx + KERNEL_RADIUS) {
-                    let dx = nearest_offset(cx, i, block);
-                    let value = kernel(dx * dx + dy * dy);
-                    if value > 0
-                        && (0..width).contains(&i)
-                        && (0..height).contains(&j)
-                        && let Some(cell) = coarse.get_mut((j * width + i) as usize)
+                    let dy = nearest_offset(cy, j, block);
+                    let row_start = j * width;
+                    let mut raise = |i: i64, value: u8| {
+                        if value > 0
+                            && (0..width).contains(&i)
+                            && let Some(cell) = grid.get_mut((row_start + i) as usize)
+                        {
+                            *cell = (*cell).max(value);
+                        }
+                    };
+                    // Blocks starting left of the return's block run, the run (blocks
+                    // containing the return's column: offset 0), and those to its right.
+                    for d in 1..=KERNEL_RADIUS {
+                        raise(cx - block + 1 - d, kernel(d * d + dy * dy));
+                        raise(cx + d, kernel(d * d + dy * dy));
+                    }
+                    let centre = kernel(dy * dy);
+                    let first = (cx - block + 1).clamp(0, width);
+                    let last = (cx + 1).clamp(0, width);
+                    if centre > 0
+                        && let Some(run) =
+                            grid.get_mut((row_start + first) as usize..(row_start + last) as usize)
                     {
-                        *cell = (*cell).max(value);
+                        for cell in run {
+                            *cell = (*cell).max(centre);
+                        }
                     }
                 }
             }
@@ -130,9 +148,8 @@ impl LikelihoodGrid {
             resolution,
             width,
             height,
-            block,
-            fine,
-            coarse,
+            blocks,
+            levels,
         })
     }
 
@@ -144,9 +161,12 @@ impl LikelihoodGrid {
         )
     }
 
-    fn value(grid: &[u8], width: i64, height: i64, x: i64, y: i64) -> u32 {
-        if (0..width).contains(&x) && (0..height).contains(&y) {
-            grid.get((y * width + x) as usize)
+    /// Value of level `level` at cell `(x, y)` (0 outside).
+    fn value(&self, level: usize, x: i64, y: i64) -> u32 {
+        if (0..self.width).contains(&x) && (0..self.height).contains(&y) {
+            self.levels
+                .get(level)
+                .and_then(|grid| grid.get((y * self.width + x) as usize))
                 .map_or(0, |&value| u32::from(value))
         } else {
             0
@@ -159,7 +179,7 @@ impl LikelihoodGrid {
             .iter()
             .map(|p| {
                 let (x, y) = self.cell_of(previous_from_current.transform_point(*p));
-                Self::value(&self.fine, self.width, self.height, x, y)
+                self.value(0, x, y)
             })
             .sum()
     }
@@ -196,15 +216,49 @@ pub fn sample_points(current: &[[f64; 2]], config: &GlobalAlignmentConfig) -> Ve
     near.into_iter().step_by(stride).collect()
 }
 
-/// One (rotation, translation block) candidate of the branch and bound.
-#[derive(Clone, Copy)]
-struct Candidate {
+/// A node of the branch and bound: a rotation and a block of translations
+/// `[ox, ox + b) × [oy, oy + b)` (fine cells) at a pyramid level.
+#[derive(Clone, Copy, PartialEq, Eq)]
+struct Node {
     bound: u32,
-    /// Distance rank of the block's centre from the search centre (tie-break).
+    /// The smallest distance rank from the search centre of the block's poses.
     rank: i64,
+    level: usize,
     rotation: usize,
-    block_x: i64,
-    block_y: i64,
+    ox: i64,
+    oy: i64,
+}
+
+impl Ord for Node {
+    /// Best first: the highest bound, then the rank nearest the centre (a leaf pops
+    /// before an equal-bound block only when no pose of the block is nearer the centre),
+    /// then a fixed order.
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.bound
+            .cmp(&other.bound)
+            .then(other.rank.cmp(&self.rank))
+            .then(other.level.cmp(&self.level))
+            .then(other.rotation.cmp(&self.rotation))
+            .then(other.oy.cmp(&self.oy))
+            .then(other.ox.cmp(&self.ox))
+    }
+}
+
+impl PartialOrd for Node {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+/// Smallest |o| over `[start, start + len)`.
+fn min_abs(start: i64, len: i64) -> i64 {
+    if start > 0 {
+        start
+    } else if start + len - 1 < 0 {
+        -(start + len - 1)
+    } else {
+        0
+    }
 }
 
 /// Searches the pose of `samples` (current sensor frame, from [`sample_points`]) in the
@@ -227,9 +281,8 @@ pub fn align(
     let offsets = (config.translation_range / grid.resolution)
         .floor()
         .clamp(0.0, 1000.0) as i64;
-    let side = 2 * offsets + 1;
-    let block = grid.block;
-    let blocks = (side + block - 1) / block;
+    let top = grid.blocks.len().saturating_sub(1);
+    let top_block = grid.blocks.get(top).copied().unwrap_or(1);
 
     // Cells of the samples under each rotation (translation = centre's).
     let rotations: Vec<f64> = (-rotation_steps..=rotation_steps)
@@ -245,116 +298,84 @@ pub fn align(
                 .collect()
         })
         .collect();
-
-    // Bounds of every (rotation, block).
-    let mut candidates = Vec::with_capacity(cells.len() * (blocks * blocks) as usize);
-    for (rotation, rotated) in cells.iter().enumerate() {
+    let node = |level: usize, rotation: usize, ox: i64, oy: i64| -> Option<Node> {
+        let block = *grid.blocks.get(level)?;
+        let rotated = cells.get(rotation)?;
+        let len_x = block.min(offsets + 1 - ox);
+        let len_y = block.min(offsets + 1 - oy);
+        if len_x <= 0 || len_y <= 0 {
+            return None;
+        }
+        let values = grid.levels.get(level)?;
+        let (width, height) = (grid.width, grid.height);
+        let bound = rotated
+            .iter()
+            .map(|&(x, y)| {
+                let (x, y) = (x + ox, y + oy);
+                if x >= 0 && x < width && y >= 0 && y < height {
+                    values
+                        .get((y * width + x) as usize)
+                        .map_or(0, |&value| u32::from(value))
+                } else {
+                    0
+                }
+            })
+            .sum();
         let rotation_rank = (rotation as i64 - rotation_steps).abs();
-        for block_y in 0..blocks {
-            let oy = -offsets + block_y * block;
-            for block_x in 0..blocks {
-                let ox = -offsets + block_x * block;
-                let bound = rotated
-                    .iter()
-                    .map(|&(x, y)| {
-                        LikelihoodGrid::value(&grid.coarse, grid.width, grid.height, x + ox, y + oy)
-                    })
-                    .sum();
-                let (mx, my) = (ox + block / 2, oy + block / 2);
-                candidates.push(Candidate {
-                    bound,
-                    rank: mx.abs() + my.abs() + rotation_rank,
-                    rotation,
-                    block_x,
-                    block_y,
-                });
+        Some(Node {
+            bound,
+            rank: min_abs(ox, len_x) + min_abs(oy, len_y) + rotation_rank,
+            level,
+            rotation,
+            ox,
+            oy,
+        })
+    };
+
+    let mut heap = std::collections::BinaryHeap::new();
+    for rotation in 0..cells.len() {
+        let mut oy = -offsets;
+        while oy <= offsets {
+            let mut ox = -offsets;
+            while ox <= offsets {
+                heap.extend(node(top, rotation, ox, oy));
+                ox += top_block;
             }
+            oy += top_block;
         }
     }
-    candidates.sort_unstable_by(|a, b| {
-        b.bound
-            .cmp(&a.bound)
-            .then(a.rank.cmp(&b.rank))
-            .then(a.rotation.cmp(&b.rotation))
-            .then(a.block_y.cmp(&b.block_y))
-            .then(a.block_x.cmp(&b.block_x))
-    });
-
-    // Best (score, distance rank from the centre, rotation, ox, oy).
-    let mut best: Option<(u32, i64, usize, i64, i64)> = None;
-    let width = block as usize;
-    let mut scores = vec![0u32; width * width];
-    for candidate in &candidates {
-        if best.is_some_and(|(score, ..)| candidate.bound <= score) {
+    // Best first: the first leaf popped is the optimum.
+    let mut found = None;
+    while let Some(current) = heap.pop() {
+        if current.level == 0 {
+            found = Some(current);
             break;
         }
-        let Some(rotated) = cells.get(candidate.rotation) else {
+        let child_level = current.level - 1;
+        let (Some(&block), Some(&child)) =
+            (grid.blocks.get(current.level), grid.blocks.get(child_level))
+        else {
             continue;
         };
-        let ox0 = -offsets + candidate.block_x * block;
-        let oy0 = -offsets + candidate.block_y * block;
-        let nx = block.min(offsets + 1 - ox0).max(0);
-        let ny = block.min(offsets + 1 - oy0).max(0);
-        scores.iter_mut().for_each(|score| *score = 0);
-        for &(x, y) in rotated {
-            for dy in 0..ny {
-                let cy = y + oy0 + dy;
-                if !(0..grid.height).contains(&cy) {
-                    continue;
-                }
-                let x0 = x + ox0;
-                let row_start = cy * grid.width;
-                // Fast path: the block's row lies inside the grid.
-                if x0 >= 0 && x0 + nx <= grid.width {
-                    let start = (row_start + x0) as usize;
-                    if let (Some(row), Some(acc)) = (
-                        grid.fine.get(start..start + nx as usize),
-                        scores.get_mut((dy as usize) * width..(dy as usize) * width + nx as usize),
-                    ) {
-                        for (a, &v) in acc.iter_mut().zip(row) {
-                            *a += u32::from(v);
-                        }
-                    }
-                } else {
-                    for dx in 0..nx {
-                        let value =
-                            LikelihoodGrid::value(&grid.fine, grid.width, grid.height, x0 + dx, cy);
-                        if let Some(a) = scores.get_mut((dy as usize) * width + dx as usize) {
-                            *a += value;
-                        }
-                    }
-                }
+        let mut oy = current.oy;
+        while oy < current.oy + block && oy <= offsets {
+            let mut ox = current.ox;
+            while ox < current.ox + block && ox <= offsets {
+                heap.extend(node(child_level, current.rotation, ox, oy));
+                ox += child;
             }
-        }
-        let rotation_rank = (candidate.rotation as i64 - rotation_steps).abs();
-        for dy in 0..ny {
-            for dx in 0..nx {
-                let Some(&score) = scores.get((dy as usize) * width + dx as usize) else {
-                    continue;
-                };
-                let (ox, oy) = (ox0 + dx, oy0 + dy);
-                let rank = ox.abs() + oy.abs() + rotation_rank;
-                let better = match best {
-                    None => true,
-                    Some((best_score, best_rank, ..)) => {
-                        score > best_score || (score == best_score && rank < best_rank)
-                    }
-                };
-                if better {
-                    best = Some((score, rank, candidate.rotation, ox, oy));
-                }
-            }
+            oy += child;
         }
     }
-    let (score, _, rotation, ox, oy) = best?;
-    let delta = rotations.get(rotation).copied().unwrap_or(0.0);
+    let best = found?;
+    let delta = rotations.get(best.rotation).copied().unwrap_or(0.0);
     Some(Alignment {
         previous_from_current: Pose2::new(
-            centre.x + ox as f64 * grid.resolution,
-            centre.y + oy as f64 * grid.resolution,
+            centre.x + best.ox as f64 * grid.resolution,
+            centre.y + best.oy as f64 * grid.resolution,
             wrap_angle(centre.theta + delta),
         ),
-        score,
+        score: best.bound,
         points: samples.len(),
     })
 }

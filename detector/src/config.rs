@@ -100,7 +100,8 @@ impl DetectorConfig {
                     rotation_step: 1.5f64.to_radians(),
                     translation_range: 1.6,
                     resolution: 0.1,
-                    block_cells: 8,
+                    block_cells: 3,
+                    levels: 3,
                     max_range: 30.0,
                     max_points: 100,
                     refine_gate: 0.5,
@@ -286,8 +287,11 @@ pub struct GlobalAlignmentConfig {
     pub translation_range: f64,
     /// Cell size of the fine likelihood grid (also the translation step), metres.
     pub resolution: f64,
-    /// Side of the coarse grid's max-pooled blocks, in fine cells.
+    /// Branching factor of the grid pyramid: a cell of one level bounds a block of this
+    /// many cells squared of the next finer level.
     pub block_cells: usize,
+    /// Levels of the pyramid, the fine grid included (2: Olson's low and high resolution).
+    pub levels: usize,
     /// Only returns within this range of the sensor are matched, metres (bounds the grid).
     pub max_range: f64,
     /// At most this many current points (evenly subsampled in beam order) are scored.
@@ -304,7 +308,8 @@ impl Default for GlobalAlignmentConfig {
             rotation_step: 1.5f64.to_radians(),
             translation_range: 1.6,
             resolution: 0.1,
-            block_cells: 8,
+            block_cells: 3,
+            levels: 3,
             max_range: 30.0,
             max_points: 100,
             refine_gate: 0.5,
@@ -690,6 +695,7 @@ impl DetectorConfig {
             "registration.global_alignment.block_cells",
             global.block_cells,
         )?;
+        at_least_one("registration.global_alignment.levels", global.levels)?;
         positive("registration.global_alignment.max_range", global.max_range)?;
         at_least_one(
             "registration.global_alignment.max_points",

@@ -35,6 +35,9 @@ pub struct Detector {
     buffer: ScanBuffer,
     frame: u64,
     prior_error: PriorError,
+    /// Whether the last registration failed (with failure detection enabled): the next
+    /// one then starts without a velocity prior (global alignment).
+    lost: bool,
 }
 
 /// Running RMS of how far registration moved away from its initial guess (translation plus
@@ -82,6 +85,7 @@ impl Detector {
             buffer,
             frame: 0,
             prior_error: PriorError::default(),
+            lost: false,
         }
     }
 
@@ -104,6 +108,7 @@ impl Detector {
         );
         self.frame = 0;
         self.prior_error = PriorError::default();
+        self.lost = false;
     }
 
     /// Processes the next scan and returns the frame's result.
@@ -132,11 +137,22 @@ impl Detector {
         let (registration, previous_from_current) = match self.buffer.newest() {
             None => (None, Pose2::IDENTITY),
             Some(previous) => {
-                let guess = self.initial_guess(previous.odometry, odometry);
-                let spread = match config.registration.initial_guess {
+                let mut guess = self.initial_guess(previous.odometry, odometry);
+                let mut spread = match config.registration.initial_guess {
                     InitialGuess::Identity => f64::INFINITY,
                     _ => self.prior_error.spread(),
                 };
+                // After a failure the velocity prior is reset: re-acquire without a prior
+                // (odometry, independent of the estimates, stays the search centre).
+                if self.lost {
+                    spread = f64::INFINITY;
+                    if config.registration.initial_guess == InitialGuess::ConstantVelocity
+                        || odometry.is_none()
+                        || previous.odometry.is_none()
+                    {
+                        guess = Pose2::IDENTITY;
+                    }
+                }
                 let registration = register_with_prior(
                     &previous.reference,
                     &points,
@@ -149,8 +165,14 @@ impl Detector {
                 // starts from nothing (identity) and says nothing about the prediction error.
                 let predicted = self.buffer.last_motion().is_some()
                     || config.registration.initial_guess == InitialGuess::Odometry;
-                if predicted && registration.is_some_and(|r| r.converged) {
+                if predicted && !self.lost && registration.is_some_and(|r| r.converged) {
                     self.prior_error.record(&guess, &motion);
+                }
+                if config.registration.failure.enabled {
+                    self.lost = !registration.is_some_and(|r| r.converged);
+                    if self.lost {
+                        self.prior_error = PriorError::default();
+                    }
                 }
                 (registration, motion)
             }
