@@ -56,22 +56,28 @@ pub struct LikelihoodGrid {
 
 impl LikelihoodGrid {
     /// Rasterises the reference points within `config.max_range` of the sensor (the
-    /// origin of their frame). `None` without such points, or when the grid would exceed
-    /// a few million cells.
-    pub fn new(points: &[[f64; 2]], config: &GlobalAlignmentConfig) -> Option<LikelihoodGrid> {
+    /// origin of their frame), in beam order; `linked[i]` says that points `i` and
+    /// `i + 1` lie on one surface, which is then drawn as a line between them (drawing
+    /// returns alone would favour zero motion along a facade, whose returns lie metres
+    /// apart at grazing angles: the current scan's returns would score best on the
+    /// reference's own sampling pattern). `None` without such points, or when the grid
+    /// would exceed a few million cells.
+    pub fn new(
+        points: &[[f64; 2]],
+        linked: &[bool],
+        config: &GlobalAlignmentConfig,
+    ) -> Option<LikelihoodGrid> {
         let resolution = config.resolution;
         if !(resolution.is_finite() && resolution > 0.0) {
             return None;
         }
         let max_range_sq = config.max_range * config.max_range;
-        let near = || {
-            points.iter().filter(move |p| {
-                p[0].is_finite() && p[1].is_finite() && p[0] * p[0] + p[1] * p[1] <= max_range_sq
-            })
+        let is_near = |p: &[f64; 2]| {
+            p[0].is_finite() && p[1].is_finite() && p[0] * p[0] + p[1] * p[1] <= max_range_sq
         };
         let (mut min_x, mut min_y) = (f64::INFINITY, f64::INFINITY);
         let (mut max_x, mut max_y) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
-        for p in near() {
+        for p in points.iter().filter(|p| is_near(p)) {
             min_x = min_x.min(p[0]);
             min_y = min_y.min(p[1]);
             max_x = max_x.max(p[0]);
@@ -101,47 +107,80 @@ impl LikelihoodGrid {
         }
         let (width, height) = (width_f as i64, height_f as i64);
         let cells = (width * height) as usize;
-        let mut levels: Vec<Vec<u8>> = blocks.iter().map(|_| vec![0u8; cells]).collect();
-        for p in near() {
+        let mut fine = vec![0u8; cells];
+        let mut splat = |p: [f64; 2]| {
             let cx = ((p[0] - origin[0]) / resolution).floor() as i64;
             let cy = ((p[1] - origin[1]) / resolution).floor() as i64;
-            for (&block, grid) in blocks.iter().zip(levels.iter_mut()) {
-                // Cell (i, j) bounds the fine block [i, i + b) × [j, j + b): its value
-                // from this return is the kernel at the block's offset nearest to the
-                // return.
-                for j in (cy - KERNEL_RADIUS - block + 1)..=(cy + KERNEL_RADIUS) {
-                    if !(0..height).contains(&j) {
-                        continue;
-                    }
-                    let dy = nearest_offset(cy, j, block);
-                    let row_start = j * width;
-                    let mut raise = |i: i64, value: u8| {
-                        if value > 0
-                            && (0..width).contains(&i)
-                            && let Some(cell) = grid.get_mut((row_start + i) as usize)
-                        {
-                            *cell = (*cell).max(value);
-                        }
-                    };
-                    // Blocks starting left of the return's block run, the run (blocks
-                    // containing the return's column: offset 0), and those to its right.
-                    for d in 1..=KERNEL_RADIUS {
-                        raise(cx - block + 1 - d, kernel(d * d + dy * dy));
-                        raise(cx + d, kernel(d * d + dy * dy));
-                    }
-                    let centre = kernel(dy * dy);
-                    let first = (cx - block + 1).clamp(0, width);
-                    let last = (cx + 1).clamp(0, width);
-                    if centre > 0
-                        && let Some(run) =
-                            grid.get_mut((row_start + first) as usize..(row_start + last) as usize)
+            for dy in -KERNEL_RADIUS..=KERNEL_RADIUS {
+                let y = cy + dy;
+                if !(0..height).contains(&y) {
+                    continue;
+                }
+                for dx in -KERNEL_RADIUS..=KERNEL_RADIUS {
+                    let x = cx + dx;
+                    let value = kernel(dx * dx + dy * dy);
+                    if (0..width).contains(&x)
+                        && let Some(cell) = fine.get_mut((y * width + x) as usize)
                     {
-                        for cell in run {
-                            *cell = (*cell).max(centre);
-                        }
+                        *cell = (*cell).max(value);
                     }
                 }
             }
+        };
+        for (index, p) in points.iter().enumerate() {
+            if !is_near(p) {
+                continue;
+            }
+            splat(*p);
+            let next = points.get(index + 1).filter(|q| is_near(q));
+            if let (Some(q), Some(true)) = (next, linked.get(index).copied()) {
+                let length = (q[0] - p[0]).hypot(q[1] - p[1]);
+                let steps = (length / resolution).ceil().min(10_000.0) as usize;
+                for step in 1..steps {
+                    let t = step as f64 / steps as f64;
+                    splat([p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])]);
+                }
+            }
+        }
+        // The pyramid: level l's cell (i, j) is the maximum of level l − 1 over the
+        // `factor × factor` cells (i + a·b, j + c·b), b the block of level l − 1 (rows,
+        // then columns).
+        let mut levels = vec![fine];
+        for pair in blocks.windows(2) {
+            let [below_block, _] = [pair[0], pair[1]];
+            let Some(below) = levels.last() else { break };
+            let mut rows = below.clone();
+            let shift = below_block as usize;
+            for row in 0..height as usize {
+                let start = row * width as usize;
+                let (Some(source), Some(target)) = (
+                    below.get(start..start + width as usize),
+                    rows.get_mut(start..start + width as usize),
+                ) else {
+                    continue;
+                };
+                for a in 1..factor as usize {
+                    let offset = a * shift;
+                    if offset >= source.len() {
+                        break;
+                    }
+                    for (t, &v) in target.iter_mut().zip(&source[offset..]) {
+                        *t = (*t).max(v);
+                    }
+                }
+            }
+            let mut columns = rows.clone();
+            let row_len = width as usize;
+            for a in 1..factor as usize {
+                let offset = a * shift * row_len;
+                if offset >= rows.len() {
+                    break;
+                }
+                for (t, &v) in columns.iter_mut().zip(&rows[offset..]) {
+                    *t = (*t).max(v);
+                }
+            }
+            levels.push(columns);
         }
         Some(LikelihoodGrid {
             origin,
@@ -183,11 +222,6 @@ impl LikelihoodGrid {
             })
             .sum()
     }
-}
-
-/// The offset from `centre` to the cell of `[start, start + block)` nearest to it.
-fn nearest_offset(centre: i64, start: i64, block: i64) -> i64 {
-    centre.clamp(start, start + block - 1) - centre
 }
 
 /// The best pose of the search and its fine score.

@@ -85,6 +85,7 @@ impl DetectorConfig {
                 min_correspondences: 6,
                 normal_neighbours: 2,
                 normal_max_distance: 0.5,
+                normal_range_factor: 0.0,
                 coarse_search: CoarseSearchConfig {
                     enabled: false,
                     rotation_range: 40f64.to_radians(),
@@ -230,6 +231,14 @@ pub struct RegistrationConfig {
     /// Point-to-line normals: neighbours farther than this from the point are not used,
     /// metres.
     pub normal_max_distance: f64,
+    /// Point-to-line normals: the neighbour distance limit grows with range to this
+    /// fraction of the point's range (when larger than `normal_max_distance`), for
+    /// surfaces seen at grazing angles, whose returns lie metres apart far down a street;
+    /// such a fit must then be thin (perpendicular spread under a tenth of the spread
+    /// along it). Without a normal a return contributes a point-to-point residual, which
+    /// favours zero motion along a facade (the sampling pattern moves with the sensor).
+    /// Default 0.1; 0 (the paper) keeps the fixed limit.
+    pub normal_range_factor: f64,
     /// Optional coarse global search before ICP, for large motions without a prior.
     pub coarse_search: CoarseSearchConfig,
     /// Degeneracy-aware solving (solution remapping, Zhang, Kaess and Singh 2016): in each
@@ -264,6 +273,7 @@ impl Default for RegistrationConfig {
             min_correspondences: 6,
             normal_neighbours: 2,
             normal_max_distance: 0.5,
+            normal_range_factor: 0.1,
             coarse_search: CoarseSearchConfig::default(),
             degeneracy_eigenvalue_threshold: 4.0,
             global_alignment: GlobalAlignmentConfig::default(),
@@ -647,6 +657,10 @@ impl DetectorConfig {
         positive(
             "registration.normal_max_distance",
             registration.normal_max_distance,
+        )?;
+        non_negative(
+            "registration.normal_range_factor",
+            registration.normal_range_factor,
         )?;
         at_least_one(
             "registration.normal_neighbours",

@@ -67,10 +67,27 @@ impl ReferenceScan {
             &points,
             config.normal_neighbours,
             config.normal_max_distance,
+            config.normal_range_factor,
         );
         let tree = PointTree::new(&points);
         let grid = if config.global_alignment.enabled {
-            LikelihoodGrid::new(&points, &config.global_alignment)
+            // Consecutive returns on one surface: both with a normal, the normals within
+            // 30°, closer than the normals' neighbour limit.
+            let linked: Vec<bool> = points
+                .windows(2)
+                .zip(normals.windows(2))
+                .map(|(p, n)| match (p, n) {
+                    ([a, b], [Some(m), Some(n)]) => {
+                        let limit = config
+                            .normal_max_distance
+                            .max(config.normal_range_factor * a[0].hypot(a[1]));
+                        (a[0] - b[0]).hypot(a[1] - b[1]) <= limit
+                            && (m[0] * n[0] + m[1] * n[1]).abs() > 30f64.to_radians().cos()
+                    }
+                    _ => false,
+                })
+                .collect();
+            LikelihoodGrid::new(&points, &linked, &config.global_alignment)
         } else {
             None
         };
@@ -100,11 +117,19 @@ impl ReferenceScan {
 
 /// Unit normal of each point from a line fit (principal axis) to its neighbours in order;
 /// `None` where fewer than two points are close enough.
-fn fit_normals(points: &[[f64; 2]], neighbours: usize, max_distance: f64) -> Vec<Option<[f64; 2]>> {
-    let max_distance_sq = max_distance * max_distance;
+fn fit_normals(
+    points: &[[f64; 2]],
+    neighbours: usize,
+    max_distance: f64,
+    range_factor: f64,
+) -> Vec<Option<[f64; 2]>> {
     (0..points.len())
         .map(|index| {
             let centre = points.get(index)?;
+            let range_limit = range_factor * centre[0].hypot(centre[1]);
+            let widened = range_limit > max_distance;
+            let limit = if widened { range_limit } else { max_distance };
+            let max_distance_sq = limit * limit;
             let start = index.saturating_sub(neighbours);
             let end = (index + neighbours + 1).min(points.len());
             let window = points.get(start..end)?;
@@ -127,6 +152,15 @@ fn fit_normals(points: &[[f64; 2]], neighbours: usize, max_distance: f64) -> Vec
                 xx += dx * dx;
                 xy += dx * dy;
                 yy += dy * dy;
+            }
+            if widened && count >= 3 {
+                // A thin fit only: the smallest scatter eigenvalue under 1 % of the
+                // largest (perpendicular spread under a tenth of the spread along it).
+                let half_trace = 0.5 * (xx + yy);
+                let radius = (0.25 * (xx - yy) * (xx - yy) + xy * xy).sqrt();
+                if half_trace - radius > 0.01 * (half_trace + radius) {
+                    return None;
+                }
             }
             let tangent_angle = 0.5 * (2.0 * xy).atan2(xx - yy);
             let (s, c) = tangent_angle.sin_cos();
