@@ -63,6 +63,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         global.max_points = points as usize;
                     }
                 }
+                // ICP=normal_neighbours,min_correspondence_distance,outlier_median_factor,normal_range_factor
+                if let Ok(knobs) = std::env::var("ICP") {
+                    let v: Vec<f64> = knobs.split(',').filter_map(|k| k.parse().ok()).collect();
+                    if let [neighbours, min_distance, factor, range_factor, ..] = v[..] {
+                        config.normal_neighbours = neighbours as usize;
+                        config.min_correspondence_distance = min_distance;
+                        config.outlier_median_factor = factor;
+                        config.normal_range_factor = range_factor;
+                    }
+                }
                 let start = Instant::now();
                 let s = registration_eval::score_pairs(&scans, &config, 0.10, 2f64.to_radians());
                 let elapsed = start.elapsed().as_secs_f64();
