@@ -140,8 +140,27 @@ fn detections_lines_have_the_documented_keys() {
     assert_eq!(lines.len(), 10);
     assert!(lines[0].get("registration").is_none());
     assert_eq!(lines[0]["stamp"], scans[0].scan.stamp);
-    for key in ["x", "y", "theta", "rmse", "iterations", "converged"] {
+    for key in [
+        "x",
+        "y",
+        "theta",
+        "rmse",
+        "iterations",
+        "converged",
+        "covariance",
+        "degenerate",
+        "degenerate_direction",
+        "global_alignment",
+    ] {
         assert!(lines[1]["registration"].get(key).is_some(), "{key}");
+    }
+    // The covariance: 3×3, symmetric, positive variances.
+    let covariance = &lines[1]["registration"]["covariance"];
+    for i in 0..3 {
+        assert!(covariance[i][i].as_f64().unwrap() > 0.0, "{covariance}");
+        for j in 0..3 {
+            assert_eq!(covariance[i][j], covariance[j][i]);
+        }
     }
     let clusters = lines[9]["clusters"].as_array().unwrap();
     assert!(!clusters.is_empty());

@@ -3,7 +3,10 @@
 //! ```json
 //! {"stamp": 1.2,
 //!  "registration": {"x": 0.1, "y": 0.0, "theta": 0.01, "rmse": 0.02, "iterations": 7,
-//!                   "converged": true, "degeneracy": 0.4, "inlier_fraction": 0.95},
+//!                   "converged": true, "degeneracy": 0.4, "inlier_fraction": 0.95,
+//!                   "covariance": [[1e-4, 0.0, 0.0], [0.0, 1e-5, 0.0], [0.0, 0.0, 1e-7]],
+//!                   "degenerate": false, "degenerate_direction": null,
+//!                   "global_alignment": false},
 //!  "clusters": [{"x": 3.0, "y": 1.0, "cov": [[0.1, 0.0], [0.0, 0.2]], "points": 12,
 //!                "dynamic": true, "dynamic_deterministic": true, "label": "dynamic",
 //!                "label_deterministic": "dynamic", "nis": 14.2, "displacement": 0.8,
@@ -51,6 +54,14 @@ pub struct RegistrationRecord {
     pub degeneracy: f64,
     /// Fraction of current points with an inlier correspondence.
     pub inlier_fraction: f64,
+    /// Covariance of (x, y, theta), m², m·rad, rad².
+    pub covariance: [[f64; 3]; 3],
+    /// Whether some direction of the motion is unconstrained by the geometry.
+    pub degenerate: bool,
+    /// The least-constrained direction (unit vector in x, y, theta) when degenerate.
+    pub degenerate_direction: Option<[f64; 3]>,
+    /// Whether the estimate came from the global alignment.
+    pub global_alignment: bool,
 }
 
 /// One cluster of a record.
@@ -94,6 +105,10 @@ impl DetectionRecord {
                 converged: r.converged,
                 degeneracy: r.degeneracy,
                 inlier_fraction: r.inlier_fraction,
+                covariance: r.covariance,
+                degenerate: r.degenerate,
+                degenerate_direction: r.degenerate_direction,
+                global_alignment: r.global_alignment,
             }),
             clusters: result
                 .clusters
