@@ -13,7 +13,7 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use detector::config::{IcpMethod, InitialGuess, RegistrationConfig};
-use detector::register::{ReferenceScan, register};
+use detector::register::{ReferenceScan, register, register_with_prior};
 use detector::result::PointRef;
 use detector::segment::euclidean_clusters;
 use detector::{Detector, DetectorConfig, Pose2, Scan};
@@ -112,6 +112,10 @@ fn main() {
         DetectorConfig::default(),
         3,
     );
+    frames_per_second("detector, paper preset", &scans, DetectorConfig::paper(), 3);
+    let mut no_prior = DetectorConfig::default();
+    no_prior.registration.initial_guess = InitialGuess::Identity;
+    frames_per_second("detector, no prior (global alignment)", &scans, no_prior, 3);
     let mut no_occlusion = DetectorConfig::default();
     no_occlusion.occlusion.enabled = false;
     frames_per_second("detector, no occlusion checking", &scans, no_occlusion, 3);
@@ -156,6 +160,38 @@ fn main() {
             pairs / elapsed,
             1e3 * elapsed / pairs,
             iterations as f64 / pairs
+        );
+    }
+
+    // Registration without a prior: global alignment (branch and bound) and ICP every
+    // pair, reference preparation (normals, k-d tree, likelihood grid) included.
+    {
+        let config = RegistrationConfig {
+            initial_guess: InitialGuess::Identity,
+            ..RegistrationConfig::default()
+        };
+        let start = Instant::now();
+        let mut reference = ReferenceScan::new(&points[0], &config);
+        let mut converged = 0usize;
+        for k in 1..points.len() {
+            if let Some(r) = register_with_prior(
+                &reference,
+                black_box(&points[k]),
+                Pose2::IDENTITY,
+                f64::INFINITY,
+                &config,
+            ) {
+                converged += usize::from(r.converged);
+            }
+            reference = ReferenceScan::new(&points[k], &config);
+        }
+        let elapsed = start.elapsed().as_secs_f64();
+        let pairs = (points.len() - 1) as f64;
+        println!(
+            "registration without prior (global + ICP){:<4} {:>8.0} pairs/s   ({:.3} ms/pair, {converged} converged)",
+            "",
+            pairs / elapsed,
+            1e3 * elapsed / pairs,
         );
     }
 

@@ -102,7 +102,8 @@ impl LikelihoodGrid {
         let origin = [min_x - margin, min_y - margin];
         let width_f = ((max_x - min_x + 2.0 * margin) / resolution).ceil() + 1.0;
         let height_f = ((max_y - min_y + 2.0 * margin) / resolution).ceil() + 1.0;
-        if !(width_f * height_f <= MAX_CELLS as f64) {
+        let cells_f = width_f * height_f;
+        if cells_f.is_nan() || cells_f > MAX_CELLS as f64 {
             return None;
         }
         let (width, height) = (width_f as i64, height_f as i64);
@@ -134,7 +135,7 @@ impl LikelihoodGrid {
             splat(*p);
             let next = points.get(index + 1).filter(|q| is_near(q));
             if let (Some(q), Some(true)) = (next, linked.get(index).copied()) {
-                let length = (q[0] - p[0]).hypot(q[1] - p[1]);
+                let length = ((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2)).sqrt();
                 let steps = (length / resolution).ceil().min(10_000.0) as usize;
                 for step in 1..steps {
                     let t = step as f64 / steps as f64;
@@ -147,8 +148,9 @@ impl LikelihoodGrid {
         // then columns).
         let mut levels = vec![fine];
         for pair in blocks.windows(2) {
-            let [below_block, _] = [pair[0], pair[1]];
-            let Some(below) = levels.last() else { break };
+            let (Some(&below_block), Some(below)) = (pair.first(), levels.last()) else {
+                break;
+            };
             let mut rows = below.clone();
             let shift = below_block as usize;
             for row in 0..height as usize {
@@ -160,11 +162,10 @@ impl LikelihoodGrid {
                     continue;
                 };
                 for a in 1..factor as usize {
-                    let offset = a * shift;
-                    if offset >= source.len() {
+                    let Some(shifted) = source.get(a * shift..) else {
                         break;
-                    }
-                    for (t, &v) in target.iter_mut().zip(&source[offset..]) {
+                    };
+                    for (t, &v) in target.iter_mut().zip(shifted) {
                         *t = (*t).max(v);
                     }
                 }
@@ -172,11 +173,10 @@ impl LikelihoodGrid {
             let mut columns = rows.clone();
             let row_len = width as usize;
             for a in 1..factor as usize {
-                let offset = a * shift * row_len;
-                if offset >= rows.len() {
+                let Some(shifted) = rows.get(a * shift * row_len..) else {
                     break;
-                }
-                for (t, &v) in columns.iter_mut().zip(&rows[offset..]) {
+                };
+                for (t, &v) in columns.iter_mut().zip(shifted) {
                     *t = (*t).max(v);
                 }
             }

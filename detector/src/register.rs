@@ -80,8 +80,8 @@ impl ReferenceScan {
                     ([a, b], [Some(m), Some(n)]) => {
                         let limit = config
                             .normal_max_distance
-                            .max(config.normal_range_factor * a[0].hypot(a[1]));
-                        (a[0] - b[0]).hypot(a[1] - b[1]) <= limit
+                            .max(config.normal_range_factor * (a[0] * a[0] + a[1] * a[1]).sqrt());
+                        (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) <= limit * limit
                             && (m[0] * n[0] + m[1] * n[1]).abs() > 30f64.to_radians().cos()
                     }
                     _ => false,
@@ -126,7 +126,11 @@ fn fit_normals(
     (0..points.len())
         .map(|index| {
             let centre = points.get(index)?;
-            let range_limit = range_factor * centre[0].hypot(centre[1]);
+            let range_limit = if range_factor > 0.0 {
+                range_factor * (centre[0] * centre[0] + centre[1] * centre[1]).sqrt()
+            } else {
+                0.0
+            };
             let widened = range_limit > max_distance;
             let limit = if widened { range_limit } else { max_distance };
             let max_distance_sq = limit * limit;
