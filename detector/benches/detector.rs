@@ -173,17 +173,17 @@ fn main() {
         let start = Instant::now();
         let mut reference = ReferenceScan::new(&points[0], &config);
         let mut converged = 0usize;
-        for k in 1..points.len() {
+        for current in points.iter().skip(1) {
             if let Some(r) = register_with_prior(
                 &reference,
-                black_box(&points[k]),
+                black_box(current),
                 Pose2::IDENTITY,
                 f64::INFINITY,
                 &config,
             ) {
                 converged += usize::from(r.converged);
             }
-            reference = ReferenceScan::new(&points[k], &config);
+            reference = ReferenceScan::new(current, &config);
         }
         let elapsed = start.elapsed().as_secs_f64();
         let pairs = (points.len() - 1) as f64;

@@ -35,18 +35,14 @@ fn main() {
         let start = Instant::now();
         let mut reference = ReferenceScan::new(&points[0], &config);
         let (mut converged, mut iterations) = (0usize, 0u64);
-        for k in 1..points.len() {
-            if let Some(r) = register_with_prior(
-                &reference,
-                &points[k],
-                Pose2::IDENTITY,
-                f64::INFINITY,
-                &config,
-            ) {
+        for current in points.iter().skip(1) {
+            if let Some(r) =
+                register_with_prior(&reference, current, Pose2::IDENTITY, f64::INFINITY, &config)
+            {
                 converged += usize::from(r.converged);
                 iterations += u64::from(r.iterations);
             }
-            reference = ReferenceScan::new(&points[k], &config);
+            reference = ReferenceScan::new(current, &config);
         }
         let pairs = (points.len() - 1) as f64;
         let elapsed = start.elapsed().as_secs_f64();
