@@ -73,6 +73,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         config.normal_range_factor = range_factor;
                     }
                 }
+                // FAIL=verify_inlier_fraction,max_rmse,jump_margin
+                if let Ok(knobs) = std::env::var("FAIL") {
+                    let v: Vec<f64> = knobs.split(',').filter_map(|k| k.parse().ok()).collect();
+                    if let [inliers, rmse, jump, ..] = v[..] {
+                        config.failure.verify_inlier_fraction = inliers;
+                        config.failure.max_rmse = rmse;
+                        config.failure.jump_margin = jump;
+                    }
+                }
+                // DEG=degeneracy_eigenvalue_threshold
+                if let Some(threshold) = std::env::var("DEG").ok().and_then(|d| d.parse().ok()) {
+                    config.degeneracy_eigenvalue_threshold = threshold;
+                }
                 let start = Instant::now();
                 let s = registration_eval::score_pairs(&scans, &config, 0.10, 2f64.to_radians());
                 let elapsed = start.elapsed().as_secs_f64();

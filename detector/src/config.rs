@@ -110,6 +110,7 @@ impl DetectorConfig {
                 failure: FailureConfig {
                     enabled: false,
                     min_inlier_fraction: 0.5,
+                    verify_inlier_fraction: 0.8,
                     max_rmse: 0.15,
                     max_translation: 3.0,
                     max_rotation: std::f64::consts::FRAC_PI_2,
@@ -335,6 +336,10 @@ pub struct FailureConfig {
     pub enabled: bool,
     /// A failure below this fraction of current points with an inlier correspondence.
     pub min_inlier_fraction: f64,
+    /// Below this inlier fraction a registration from the prior is verified: the global
+    /// alignment is consulted and the better-scoring of the two kept (without declaring a
+    /// failure).
+    pub verify_inlier_fraction: f64,
     /// A failure above this inlier RMSE, metres.
     pub max_rmse: f64,
     /// The largest plausible translation between consecutive scans, metres.
@@ -352,6 +357,7 @@ impl Default for FailureConfig {
         Self {
             enabled: true,
             min_inlier_fraction: 0.5,
+            verify_inlier_fraction: 0.8,
             max_rmse: 0.15,
             max_translation: 3.0,
             max_rotation: std::f64::consts::FRAC_PI_2,
@@ -723,6 +729,10 @@ impl DetectorConfig {
         non_negative(
             "registration.failure.min_inlier_fraction",
             failure.min_inlier_fraction,
+        )?;
+        non_negative(
+            "registration.failure.verify_inlier_fraction",
+            failure.verify_inlier_fraction,
         )?;
         positive("registration.failure.max_rmse", failure.max_rmse)?;
         positive(

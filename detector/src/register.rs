@@ -297,6 +297,7 @@ pub fn register_with_prior(
     };
     let suspicious = !best.converged
         || !plausible(&best, config)
+        || best.inlier_fraction < config.failure.verify_inlier_fraction
         || (!no_prior && jumped(&estimate, &best.previous_from_current, prior_spread, config));
     if config.failure.enabled && suspicious {
         // Re-acquire: around the prior, and around no motion (the prior may be wrong).

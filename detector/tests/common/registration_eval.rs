@@ -43,8 +43,9 @@ impl PairScores {
 /// The prior's spread is passed as the pipeline does: unknown (`+inf`, so the global
 /// alignment runs when enabled) without a prior, at the first pair and after a failed
 /// registration; otherwise three RMS deviations of the converged estimates from their
-/// guesses (translation + 10 m × rotation) for the constant-velocity guess, and the
-/// maximum correspondence distance for odometry (as [`register`] does).
+/// guesses (translation + 10 m × rotation), as the pipeline does. Configurations without
+/// the global alignment and failure detection (the paper preset) call [`register`] (the
+/// gate starts at the maximum correspondence distance), as before.
 pub fn score_pairs(
     scans: &[RecordedScan],
     config: &RegistrationConfig,
@@ -91,7 +92,7 @@ pub fn score_pairs(
                 register_with_prior(&reference, &points[k], guess_used, spread, config);
             if let Some(r) = registration.filter(|r| r.converged)
                 && !lost
-                && config.initial_guess == InitialGuess::ConstantVelocity
+                && config.initial_guess != InitialGuess::Identity
             {
                 let d = Pose2::relative(&guess_used, &r.previous_from_current);
                 let e = d.translation_norm() + 10.0 * d.theta.abs();
