@@ -86,6 +86,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 if let Some(threshold) = std::env::var("DEG").ok().and_then(|d| d.parse().ok()) {
                     config.degeneracy_eigenvalue_threshold = threshold;
                 }
+                // NOGLOBAL=1: global alignment and failure detection off
+                if std::env::var("NOGLOBAL").is_ok() {
+                    config.global_alignment.enabled = false;
+                    config.failure.enabled = false;
+                }
                 let start = Instant::now();
                 let s = registration_eval::score_pairs(&scans, &config, 0.10, 2f64.to_radians());
                 let elapsed = start.elapsed().as_secs_f64();

@@ -110,7 +110,7 @@ impl DetectorConfig {
                 failure: FailureConfig {
                     enabled: false,
                     min_inlier_fraction: 0.5,
-                    verify_inlier_fraction: 0.8,
+                    verify_inlier_fraction: 0.0,
                     max_rmse: 0.15,
                     max_translation: 3.0,
                     max_rotation: std::f64::consts::FRAC_PI_2,
@@ -337,8 +337,11 @@ pub struct FailureConfig {
     /// A failure below this fraction of current points with an inlier correspondence.
     pub min_inlier_fraction: f64,
     /// Below this inlier fraction a registration from the prior is verified: the global
-    /// alignment is consulted and the better-scoring of the two kept (without declaring a
-    /// failure).
+    /// alignment is consulted and kept when its correlative score is clearly better
+    /// (without declaring a failure). Default 0 (off): on the simulated streets it lets
+    /// along-street ambiguities replace good estimates (speed sweep at 50 km/h, 18.75 Hz:
+    /// 92 % instead of 98 % of pairs within 10 cm), although with 0.9 the Intel log with
+    /// the constant-velocity guess improves from 87 % to 95 %.
     pub verify_inlier_fraction: f64,
     /// A failure above this inlier RMSE, metres.
     pub max_rmse: f64,
@@ -357,7 +360,7 @@ impl Default for FailureConfig {
         Self {
             enabled: true,
             min_inlier_fraction: 0.5,
-            verify_inlier_fraction: 0.8,
+            verify_inlier_fraction: 0.0,
             max_rmse: 0.15,
             max_translation: 3.0,
             max_rotation: std::f64::consts::FRAC_PI_2,

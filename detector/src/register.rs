@@ -34,6 +34,30 @@
 //! largest eigenvalue of `Σ nᵢ nᵢᵀ` over the inlier pairs' reference normals, the
 //! translational block of the point-to-line Hessian (near 0 in a bare corridor, where
 //! motion along the walls is unobservable).
+//!
+//! Beyond the paper (each behind a [`RegistrationConfig`] field; [`crate::DetectorConfig::paper`]
+//! turns them all off and reproduces the registrations above exactly):
+//!
+//! * **Degeneracy-aware solving** (solution remapping, Zhang, Kaess and Singh, "On
+//!   Degeneracy of Optimization-based State Estimation Problems", ICRA 2016): each
+//!   Gauss–Newton step is solved in the eigenbasis of the 3×3 Hessian and is zero along
+//!   eigenvectors whose eigenvalue is below `degeneracy_eigenvalue_threshold`, so the
+//!   estimate keeps the initial guess's component where the geometry says nothing (along a
+//!   street's facades), instead of drifting to zero motion.
+//! * **Normals of surfaces at grazing angles**: the neighbour distance limit grows with range
+//!   (`normal_range_factor`), so that returns metres apart far down a facade still get a
+//!   normal (a thin fit only) and are not left to point-to-point residuals, which favour zero
+//!   motion along the facade.
+//! * **Global alignment and failure detection**: without a prior (an infinite
+//!   `prior_spread`) the motion is first searched by multi-resolution correlative matching
+//!   ([`crate::align`]) and refined by ICP. With a prior, the ICP result is checked
+//!   (convergence, inlier fraction, RMSE, plausible motion, jump against the prior's expected
+//!   error); a suspicious one is compared, by the correlative score, with global alignments
+//!   around the prior and around no motion, and the better kept. A registration still
+//!   implausible is reported with `converged = false` (the pipeline then resets its velocity
+//!   prior and re-acquires).
+//! * **Covariance**: the residual variance times the inverse Hessian at the solution, the
+//!   prior's variance along degenerate directions, and the least-constrained direction.
 
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
@@ -316,9 +340,17 @@ pub fn register_with_prior(
                 let candidate_score = score(&candidate);
                 let candidate_ok = candidate.converged && plausible(&candidate, config);
                 let best_ok = best.converged && plausible(&best, config);
-                if (candidate_ok && !best_ok)
-                    || (candidate_ok == best_ok && candidate_score > best_score)
-                {
+                // The correlative score is flat along unconstrained directions (a street):
+                // an alternative replaces a plausible estimate from the prior only when
+                // clearly better.
+                let clearly_better = f64::from(candidate_score)
+                    > f64::from(best_score) * (1.0 + REPLACE_MARGIN) + 3.0;
+                let replace = if best_ok {
+                    candidate_ok && clearly_better
+                } else {
+                    candidate_ok || candidate_score > best_score
+                };
+                if replace {
                     best = candidate;
                     best_score = candidate_score;
                 }
@@ -341,6 +373,10 @@ fn plausible(registration: &Registration, config: &RegistrationConfig) -> bool {
         && motion.translation_norm() <= failure.max_translation
         && motion.theta.abs() <= failure.max_rotation
 }
+
+/// Relative margin by which a re-acquired estimate's correlative score must beat a
+/// plausible estimate from the prior to replace it.
+const REPLACE_MARGIN: f64 = 0.05;
 
 /// Lever arm converting a rotation into metres for the jump test, metres.
 const JUMP_LEVER_ARM: f64 = 10.0;
