@@ -250,6 +250,75 @@ pub fn sample_points(current: &[[f64; 2]], config: &GlobalAlignmentConfig) -> Ve
     near.into_iter().step_by(stride).collect()
 }
 
+/// Normal-space sampling (Rusinkiewicz and Levoy 2001): the current points within
+/// `max_range`, bucketed by the direction of their normal (`None`: an isolated return, a
+/// pole or a tree) into eight sectors of [0, π) plus one bucket, then taken evenly from
+/// each bucket in turn up to `max_points`. The few returns that constrain motion along a
+/// street (building ends, poles, the backs of parked cars) are kept, where even
+/// subsampling would mostly keep the facades.
+pub fn sample_points_by_normal(
+    current: &[[f64; 2]],
+    normals: &[Option<[f64; 2]>],
+    config: &GlobalAlignmentConfig,
+) -> Vec<[f64; 2]> {
+    const SECTORS: usize = 8;
+    let max_range_sq = config.max_range * config.max_range;
+    let mut buckets: Vec<Vec<[f64; 2]>> = vec![Vec::new(); SECTORS + 1];
+    for (index, p) in current.iter().enumerate() {
+        if !(p[0].is_finite() && p[1].is_finite() && p[0] * p[0] + p[1] * p[1] <= max_range_sq) {
+            continue;
+        }
+        let bucket = match normals.get(index).copied().flatten() {
+            Some(n) => {
+                let angle = n[1].atan2(n[0]).rem_euclid(std::f64::consts::PI);
+                ((angle / std::f64::consts::PI * SECTORS as f64) as usize).min(SECTORS - 1)
+            }
+            None => SECTORS,
+        };
+        if let Some(b) = buckets.get_mut(bucket) {
+            b.push(*p);
+        }
+    }
+    let budget = config.max_points.max(1);
+    let total: usize = buckets.iter().map(Vec::len).sum();
+    if total <= budget {
+        return buckets.concat();
+    }
+    // Water filling: each bucket gets an equal share, small buckets give their rest away.
+    let mut quota = vec![0usize; buckets.len()];
+    let mut remaining = budget;
+    let mut open: Vec<usize> = (0..buckets.len())
+        .filter(|&b| buckets.get(b).is_some_and(|v| !v.is_empty()))
+        .collect();
+    while remaining > 0 && !open.is_empty() {
+        let share = (remaining / open.len()).max(1);
+        let mut next = Vec::new();
+        for &b in &open {
+            let size = buckets.get(b).map_or(0, Vec::len);
+            let Some(q) = quota.get_mut(b) else { continue };
+            let take = share.min(size - *q).min(remaining);
+            *q += take;
+            remaining -= take;
+            if *q < size {
+                next.push(b);
+            }
+            if remaining == 0 {
+                break;
+            }
+        }
+        open = next;
+    }
+    let mut samples = Vec::with_capacity(budget);
+    for (bucket, &q) in buckets.iter().zip(&quota) {
+        if q == 0 {
+            continue;
+        }
+        let stride = bucket.len() as f64 / q as f64;
+        samples.extend((0..q).filter_map(|i| bucket.get((i as f64 * stride) as usize).copied()));
+    }
+    samples
+}
+
 /// A node of the branch and bound: a rotation and a block of translations
 /// `[ox, ox + b) × [oy, oy + b)` (fine cells) at a pyramid level.
 #[derive(Clone, Copy, PartialEq, Eq)]

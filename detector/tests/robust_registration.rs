@@ -4,7 +4,7 @@
 mod common;
 
 use common::synthetic::{Segment, cast_scan, room_points, street, street_with_buildings};
-use detector::align::{LikelihoodGrid, align, sample_points};
+use detector::align::{LikelihoodGrid, align, sample_points, sample_points_by_normal};
 use detector::config::{GlobalAlignmentConfig, InitialGuess, RegistrationConfig};
 use detector::register::{ReferenceScan, register_with_prior};
 use detector::scan::{Pose2, wrap_angle};
@@ -312,4 +312,27 @@ fn a_90_degree_corner_at_50_km_h_stays_within_a_decimetre() {
         previous = pose;
     }
     assert!(worst.0 < 0.1, "worst {worst:?}");
+}
+
+#[test]
+fn normal_space_sampling_keeps_the_few_returns_across_the_street() {
+    // 300 facade returns (normal across the street) and 3 pole returns (no normal).
+    let mut points: Vec<[f64; 2]> = (0..300).map(|i| [0.1 * f64::from(i), 6.0]).collect();
+    let mut normals: Vec<Option<[f64; 2]>> = vec![Some([0.0, 1.0]); 300];
+    for x in [5.0, 10.0, 15.0] {
+        points.push([x, 1.0]);
+        normals.push(None);
+    }
+    let config = GlobalAlignmentConfig {
+        max_points: 50,
+        ..GlobalAlignmentConfig::default()
+    };
+    let samples = sample_points_by_normal(&points, &normals, &config);
+    assert_eq!(samples.len(), 50);
+    for x in [5.0, 10.0, 15.0] {
+        assert!(samples.contains(&[x, 1.0]), "pole at {x} dropped");
+    }
+    // Even subsampling keeps at most one of them.
+    let even = sample_points(&points, &config);
+    assert!(even.iter().filter(|p| p[1] == 1.0).count() <= 1);
 }
