@@ -105,6 +105,7 @@ impl DetectorConfig {
                     levels: 3,
                     max_range: 30.0,
                     max_points: 100,
+                    normal_space_sampling: true,
                     refine_gate: 0.5,
                 },
                 failure: FailureConfig {
@@ -305,8 +306,12 @@ pub struct GlobalAlignmentConfig {
     pub levels: usize,
     /// Only returns within this range of the sensor are matched, metres (bounds the grid).
     pub max_range: f64,
-    /// At most this many current points (evenly subsampled in beam order) are scored.
+    /// At most this many current points are scored.
     pub max_points: usize,
+    /// Pick them by normal-space sampling (equal shares per normal direction and for
+    /// returns without a normal: poles and building ends are kept) instead of evenly in
+    /// beam order. Default on.
+    pub normal_space_sampling: bool,
     /// The outlier gate of the ICP refinement starts here, metres (the alignment's error).
     pub refine_gate: f64,
 }
@@ -323,6 +328,7 @@ impl Default for GlobalAlignmentConfig {
             levels: 3,
             max_range: 30.0,
             max_points: 100,
+            normal_space_sampling: true,
             refine_gate: 0.5,
         }
     }

@@ -61,7 +61,7 @@
 
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
-use crate::align::{LikelihoodGrid, align, sample_points_by_normal};
+use crate::align::{LikelihoodGrid, align, sample_points, sample_points_by_normal};
 use crate::config::{CoarseSearchConfig, IcpMethod, RegistrationConfig};
 use crate::result::Registration;
 use crate::scan::{Pose2, wrap_angle};
@@ -283,13 +283,17 @@ pub fn register_with_prior(
         }
         return Some(registration);
     };
-    let current_normals = fit_normals(
-        &current,
-        config.normal_neighbours,
-        config.normal_max_distance,
-        config.normal_range_factor,
-    );
-    let samples = sample_points_by_normal(&current, &current_normals, global);
+    let samples = if global.normal_space_sampling {
+        let current_normals = fit_normals(
+            &current,
+            config.normal_neighbours,
+            config.normal_max_distance,
+            config.normal_range_factor,
+        );
+        sample_points_by_normal(&current, &current_normals, global)
+    } else {
+        sample_points(&current, global)
+    };
     let refine_gate = global.refine_gate.clamp(
         config.min_correspondence_distance,
         config
