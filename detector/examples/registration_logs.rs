@@ -91,9 +91,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     config.global_alignment.enabled = false;
                     config.failure.enabled = false;
                 }
+                // RDEG=degeneracy_relative_threshold
+                if let Some(r) = std::env::var("RDEG").ok().and_then(|d| d.parse().ok()) {
+                    config.degeneracy_relative_threshold = r;
+                }
                 let start = Instant::now();
                 let s = registration_eval::score_pairs(&scans, &config, 0.10, 2f64.to_radians());
                 let elapsed = start.elapsed().as_secs_f64();
+                // ERRORS=1: the pairs beyond 10 cm (k, error).
+                if std::env::var("ERRORS").is_ok() {
+                    let bad: Vec<String> = s
+                        .translation_errors
+                        .iter()
+                        .filter(|(_, e)| *e > 0.1)
+                        .map(|(k, e)| format!("{k}:{e:.2}"))
+                        .collect();
+                    eprintln!("{name} {guess:?}: {}", bad.join(" "));
+                }
                 println!(
                     "| {name} | {preset} | {guess:?} | {:.1} % ({}/{}) | {:.1}, {:.2} | {:.1}, {:.2} | {} | {} | {:.0} |",
                     100.0 * s.fraction_within(),

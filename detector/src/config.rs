@@ -95,6 +95,7 @@ impl DetectorConfig {
                     max_points: 90,
                 },
                 degeneracy_eigenvalue_threshold: 0.0,
+                degeneracy_relative_threshold: 0.0,
                 global_alignment: GlobalAlignmentConfig {
                     enabled: false,
                     rotation_range: 45f64.to_radians(),
@@ -251,6 +252,13 @@ pub struct RegistrationConfig {
     /// point-to-line residual (`n nᵀ` with a unit normal): 4 means "fewer than about four
     /// returns on a surface across the direction". Default 4; 0 disables it (the paper).
     pub degeneracy_eigenvalue_threshold: f64,
+    /// The same threshold relative to the number of inlier pairs (the larger of the two
+    /// applies): a direction constrained by less than this fraction of the pairs' worth of
+    /// information keeps the prior, so that one vehicle's back in a street of facades
+    /// cannot set the forward motion. Default 0.03 (fast boulevard with the
+    /// constant-velocity guess: 94 % of pairs within 10 cm instead of 13 %); 0 (the
+    /// paper) disables it.
+    pub degeneracy_relative_threshold: f64,
     /// Global initial alignment without a prior (multi-resolution correlative scan
     /// matching, [`crate::align`]), used when there is no prior and after a detected
     /// failure. Default on; the paper preset has it off.
@@ -278,6 +286,7 @@ impl Default for RegistrationConfig {
             normal_range_factor: 0.1,
             coarse_search: CoarseSearchConfig::default(),
             degeneracy_eigenvalue_threshold: 4.0,
+            degeneracy_relative_threshold: 0.03,
             global_alignment: GlobalAlignmentConfig::default(),
             failure: FailureConfig::default(),
         }
@@ -702,6 +711,10 @@ impl DetectorConfig {
         non_negative(
             "registration.degeneracy_eigenvalue_threshold",
             registration.degeneracy_eigenvalue_threshold,
+        )?;
+        non_negative(
+            "registration.degeneracy_relative_threshold",
+            registration.degeneracy_relative_threshold,
         )?;
         let global = &registration.global_alignment;
         non_negative(

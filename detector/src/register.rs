@@ -464,7 +464,7 @@ fn icp(
         let update = match config.method {
             IcpMethod::PointToPoint => point_to_point_update(&pairs, reference),
             IcpMethod::PointToLine => {
-                point_to_line_update(&pairs, reference, config.degeneracy_eigenvalue_threshold)
+                point_to_line_update(&pairs, reference, degeneracy_threshold(config, pairs.len()))
             }
         };
         let Some(update) = update.filter(Pose2::is_finite) else {
@@ -496,6 +496,13 @@ fn icp(
         degenerate_direction: uncertainty.degenerate_direction,
         global_alignment: false,
     }
+}
+
+/// The eigenvalue below which a direction counts as unconstrained, for `pairs` pairs.
+fn degeneracy_threshold(config: &RegistrationConfig, pairs: usize) -> f64 {
+    config
+        .degeneracy_eigenvalue_threshold
+        .max(config.degeneracy_relative_threshold * pairs as f64)
 }
 
 /// The registration's covariance and least-constrained direction (see
@@ -557,7 +564,7 @@ impl Uncertainty {
             };
         }
         let variance = (residual_sq / (rows - 3).max(1) as f64).max(Self::VARIANCE_FLOOR);
-        let threshold = config.degeneracy_eigenvalue_threshold;
+        let threshold = degeneracy_threshold(config, pairs.len());
         let eigen = hessian.symmetric_eigen();
         let mut covariance = Matrix3::zeros();
         let mut smallest: Option<(f64, Vector3<f64>)> = None;

@@ -27,6 +27,8 @@ pub struct PairScores {
     pub p95_rotation_error: f64,
     /// Pairs whose estimate came from the global alignment.
     pub global_alignments: usize,
+    /// Translation error of each scored pair, metres, in order (with the pair's k).
+    pub translation_errors: Vec<(usize, f64)>,
 }
 
 impl PairScores {
@@ -123,6 +125,7 @@ pub fn score_pairs(
             scores.within += 1;
         }
         translation_errors.push(translation_error);
+        scores.translation_errors.push((k, translation_error));
         rotation_errors.push(rotation_error);
     }
     let median = |values: &mut Vec<f64>| {
