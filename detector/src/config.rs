@@ -106,7 +106,7 @@ impl DetectorConfig {
                     levels: 3,
                     max_range: 30.0,
                     max_points: 100,
-                    normal_space_sampling: true,
+                    normal_space_sampling: false,
                     refine_gate: 0.5,
                 },
                 failure: FailureConfig {
@@ -255,9 +255,11 @@ pub struct RegistrationConfig {
     /// The same threshold relative to the number of inlier pairs (the larger of the two
     /// applies): a direction constrained by less than this fraction of the pairs' worth of
     /// information keeps the prior, so that one vehicle's back in a street of facades
-    /// cannot set the forward motion. Default 0.03 (fast boulevard with the
-    /// constant-velocity guess: 94 % of pairs within 10 cm instead of 13 %); 0 (the
-    /// paper) disables it.
+    /// cannot set the forward motion. Default 0 (off): 0.03 puts 94 % of the fast
+    /// boulevard's pairs within 10 cm with the constant-velocity guess (instead of 13 %),
+    /// but in streets whose few informative returns are under 3 % of the pairs a wrong
+    /// first acquisition is then kept for good (the bench's synthetic street, the speed
+    /// sweep at 50 km/h and 18.75 Hz).
     pub degeneracy_relative_threshold: f64,
     /// Global initial alignment without a prior (multi-resolution correlative scan
     /// matching, [`crate::align`]), used when there is no prior and after a detected
@@ -286,7 +288,7 @@ impl Default for RegistrationConfig {
             normal_range_factor: 0.1,
             coarse_search: CoarseSearchConfig::default(),
             degeneracy_eigenvalue_threshold: 4.0,
-            degeneracy_relative_threshold: 0.03,
+            degeneracy_relative_threshold: 0.0,
             global_alignment: GlobalAlignmentConfig::default(),
             failure: FailureConfig::default(),
         }
@@ -319,7 +321,10 @@ pub struct GlobalAlignmentConfig {
     pub max_points: usize,
     /// Pick them by normal-space sampling (equal shares per normal direction and for
     /// returns without a normal: poles and building ends are kept) instead of evenly in
-    /// beam order. Default on.
+    /// beam order. Default off: it raises Intel without a prior from 95.3 % to 96.0 % of
+    /// pairs within 10 cm / 2° (ACES 91.1 → 92.7 %), but on the bench's synthetic street
+    /// the first acquisition of the constant-velocity pipeline then goes wrong and stays
+    /// wrong (135 instead of 50 clusters per frame).
     pub normal_space_sampling: bool,
     /// The outlier gate of the ICP refinement starts here, metres (the alignment's error).
     pub refine_gate: f64,
@@ -337,7 +342,7 @@ impl Default for GlobalAlignmentConfig {
             levels: 3,
             max_range: 30.0,
             max_points: 100,
-            normal_space_sampling: true,
+            normal_space_sampling: false,
             refine_gate: 0.5,
         }
     }

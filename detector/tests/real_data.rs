@@ -57,21 +57,21 @@ fn the_paper_preset_reproduces_the_registrations_before_the_robust_solver() {
 }
 
 // Without a prior (identity first guess: global alignment, then ICP). Bounds: the measured
-// fraction (Intel 96.0 %, ACES 92.7 %, Acapulco 88.6 %, Freiburg 079's first 1,200 scans
-// 99.3 %) less 1–1.7 points.
+// fraction (Intel 95.3 %, ACES 91.1 %, Acapulco 88.4 %, Freiburg 079's first 1,200 scans
+// 99.3 %) less 1.3–2.1 points.
 
 #[test]
-fn without_a_prior_intel_is_within_10_cm_and_2_degrees_on_95_percent_of_pairs() {
+fn without_a_prior_intel_is_within_10_cm_and_2_degrees_on_94_percent_of_pairs() {
     let scores = scores("intel.jsonl.gz", &without_prior());
     assert_eq!(scores.pairs, 909);
-    assert!(scores.fraction_within() >= 0.95, "{scores:?}");
+    assert!(scores.fraction_within() >= 0.94, "{scores:?}");
 }
 
 #[test]
-fn without_a_prior_aces_is_within_10_cm_and_2_degrees_on_91_percent_of_pairs() {
+fn without_a_prior_aces_is_within_10_cm_and_2_degrees_on_89_percent_of_pairs() {
     let scores = scores("aces.jsonl.gz", &without_prior());
     assert_eq!(scores.pairs, 439);
-    assert!(scores.fraction_within() >= 0.91, "{scores:?}");
+    assert!(scores.fraction_within() >= 0.89, "{scores:?}");
 }
 
 #[test]
