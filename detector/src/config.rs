@@ -92,6 +92,7 @@ impl DetectorConfig {
                 min_correspondences: 6,
                 normal_neighbours: 2,
                 normal_max_distance: 0.5,
+                normal_range_factor: 0.0,
                 coarse_search: CoarseSearchConfig {
                     enabled: false,
                     rotation_range: 40f64.to_radians(),
@@ -99,6 +100,30 @@ impl DetectorConfig {
                     translation_range: 1.5,
                     translation_step: 0.1,
                     max_points: 90,
+                },
+                degeneracy_eigenvalue_threshold: 0.0,
+                degeneracy_relative_threshold: 0.0,
+                global_alignment: GlobalAlignmentConfig {
+                    enabled: false,
+                    rotation_range: 45f64.to_radians(),
+                    rotation_step: 1.5f64.to_radians(),
+                    translation_range: 1.6,
+                    resolution: 0.1,
+                    block_cells: 3,
+                    levels: 3,
+                    max_range: 30.0,
+                    max_points: 100,
+                    normal_space_sampling: false,
+                    refine_gate: 0.5,
+                },
+                failure: FailureConfig {
+                    enabled: false,
+                    min_inlier_fraction: 0.5,
+                    verify_inlier_fraction: 0.0,
+                    max_rmse: 0.15,
+                    max_translation: 3.0,
+                    max_rotation: std::f64::consts::FRAC_PI_2,
+                    jump_margin: 0.3,
                 },
             },
             noise: NoiseConfig {
@@ -278,8 +303,41 @@ pub struct RegistrationConfig {
     /// Point-to-line normals: neighbours farther than this from the point are not used,
     /// metres.
     pub normal_max_distance: f64,
+    /// Point-to-line normals: the neighbour distance limit grows with range to this
+    /// fraction of the point's range (when larger than `normal_max_distance`), for
+    /// surfaces seen at grazing angles, whose returns lie metres apart far down a street;
+    /// such a fit must then be thin (perpendicular spread under a tenth of the spread
+    /// along it). Without a normal a return contributes a point-to-point residual, which
+    /// favours zero motion along a facade (the sampling pattern moves with the sensor).
+    /// Default 0.1; 0 (the paper) keeps the fixed limit.
+    pub normal_range_factor: f64,
     /// Optional coarse global search before ICP, for large motions without a prior.
     pub coarse_search: CoarseSearchConfig,
+    /// Degeneracy-aware solving (solution remapping, Zhang, Kaess and Singh 2016): in each
+    /// point-to-line Gauss–Newton step, directions of the Hessian (in x, y metres and θ
+    /// radians) whose eigenvalue is below this are not updated, so the estimate keeps the
+    /// initial guess's component there (a street's facades then no longer pull the
+    /// forward motion to zero). The unit is that of one perfectly informative
+    /// point-to-line residual (`n nᵀ` with a unit normal): 4 means "fewer than about four
+    /// returns on a surface across the direction". Default 4; 0 disables it (the paper).
+    pub degeneracy_eigenvalue_threshold: f64,
+    /// The same threshold relative to the number of inlier pairs (the larger of the two
+    /// applies): a direction constrained by less than this fraction of the pairs' worth of
+    /// information keeps the prior, so that one vehicle's back in a street of facades
+    /// cannot set the forward motion. Default 0 (off): 0.03 puts 94 % of the fast
+    /// boulevard's pairs within 10 cm with the constant-velocity guess (instead of 13 %),
+    /// but in streets whose few informative returns are under 3 % of the pairs a wrong
+    /// first acquisition is then kept for good (the bench's synthetic street, the speed
+    /// sweep at 50 km/h and 18.75 Hz).
+    pub degeneracy_relative_threshold: f64,
+    /// Global initial alignment without a prior (multi-resolution correlative scan
+    /// matching, [`crate::align`]), used when there is no prior and after a detected
+    /// failure. Default on; the paper preset has it off.
+    pub global_alignment: GlobalAlignmentConfig,
+    /// Failure detection: which registrations are implausible (then re-acquired with the
+    /// global alignment and, when still implausible, reported as not converged). Default
+    /// on; the paper preset has it off.
+    pub failure: FailureConfig,
 }
 
 impl Default for RegistrationConfig {
@@ -296,7 +354,106 @@ impl Default for RegistrationConfig {
             min_correspondences: 6,
             normal_neighbours: 2,
             normal_max_distance: 0.5,
+            normal_range_factor: 0.1,
             coarse_search: CoarseSearchConfig::default(),
+            degeneracy_eigenvalue_threshold: 4.0,
+            degeneracy_relative_threshold: 0.0,
+            global_alignment: GlobalAlignmentConfig::default(),
+            failure: FailureConfig::default(),
+        }
+    }
+}
+
+/// Multi-resolution correlative scan matching (Olson 2009) over a window of rotations and
+/// translations around a centre pose, then refined by ICP. Beyond the paper.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GlobalAlignmentConfig {
+    /// Use it (without a prior, after a failure, when prior and data disagree).
+    pub enabled: bool,
+    /// Rotations searched: centre ± this, radians.
+    pub rotation_range: f64,
+    /// Rotation step, radians.
+    pub rotation_step: f64,
+    /// Translations searched: centre ± this along x and y, metres.
+    pub translation_range: f64,
+    /// Cell size of the fine likelihood grid (also the translation step), metres.
+    pub resolution: f64,
+    /// Branching factor of the grid pyramid: a cell of one level bounds a block of this
+    /// many cells squared of the next finer level.
+    pub block_cells: usize,
+    /// Levels of the pyramid, the fine grid included (2: Olson's low and high resolution).
+    pub levels: usize,
+    /// Only returns within this range of the sensor are matched, metres (bounds the grid).
+    pub max_range: f64,
+    /// At most this many current points are scored.
+    pub max_points: usize,
+    /// Pick them by normal-space sampling (equal shares per normal direction and for
+    /// returns without a normal: poles and building ends are kept) instead of evenly in
+    /// beam order. Default off: it raises Intel without a prior from 95.3 % to 96.0 % of
+    /// pairs within 10 cm / 2° (ACES 91.1 → 92.7 %), but on the bench's synthetic street
+    /// the first acquisition of the constant-velocity pipeline then goes wrong and stays
+    /// wrong (135 instead of 50 clusters per frame).
+    pub normal_space_sampling: bool,
+    /// The outlier gate of the ICP refinement starts here, metres (the alignment's error).
+    pub refine_gate: f64,
+}
+
+impl Default for GlobalAlignmentConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            rotation_range: 45f64.to_radians(),
+            rotation_step: 1.5f64.to_radians(),
+            translation_range: 1.6,
+            resolution: 0.1,
+            block_cells: 3,
+            levels: 3,
+            max_range: 30.0,
+            max_points: 100,
+            normal_space_sampling: false,
+            refine_gate: 0.5,
+        }
+    }
+}
+
+/// When a registration is a failure. Beyond the paper.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FailureConfig {
+    /// Check registrations (and re-acquire failed ones with the global alignment).
+    pub enabled: bool,
+    /// A failure below this fraction of current points with an inlier correspondence.
+    pub min_inlier_fraction: f64,
+    /// Below this inlier fraction a registration from the prior is verified: the global
+    /// alignment is consulted and kept when its correlative score is clearly better
+    /// (without declaring a failure). Default 0 (off): on the simulated streets it lets
+    /// along-street ambiguities replace good estimates (speed sweep at 50 km/h, 18.75 Hz:
+    /// 92 % instead of 98 % of pairs within 10 cm), although with 0.9 the Intel log with
+    /// the constant-velocity guess improves from 87 % to 95 %.
+    pub verify_inlier_fraction: f64,
+    /// A failure above this inlier RMSE, metres.
+    pub max_rmse: f64,
+    /// The largest plausible translation between consecutive scans, metres.
+    pub max_translation: f64,
+    /// The largest plausible rotation between consecutive scans, radians.
+    pub max_rotation: f64,
+    /// Prior and data disagree when the estimate moved farther than the prior's expected
+    /// error plus this from the initial guess (translation plus 10 m × rotation), metres:
+    /// the global alignment is then consulted.
+    pub jump_margin: f64,
+}
+
+impl Default for FailureConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            min_inlier_fraction: 0.5,
+            verify_inlier_fraction: 0.0,
+            max_rmse: 0.15,
+            max_translation: 3.0,
+            max_rotation: std::f64::consts::FRAC_PI_2,
+            jump_margin: 0.3,
         }
     }
 }
@@ -822,6 +979,10 @@ impl DetectorConfig {
             "registration.normal_max_distance",
             registration.normal_max_distance,
         )?;
+        non_negative(
+            "registration.normal_range_factor",
+            registration.normal_range_factor,
+        )?;
         at_least_one(
             "registration.normal_neighbours",
             registration.normal_neighbours,
@@ -844,6 +1005,61 @@ impl DetectorConfig {
             coarse.translation_step,
         )?;
         at_least_one("registration.coarse_search.max_points", coarse.max_points)?;
+        non_negative(
+            "registration.degeneracy_eigenvalue_threshold",
+            registration.degeneracy_eigenvalue_threshold,
+        )?;
+        non_negative(
+            "registration.degeneracy_relative_threshold",
+            registration.degeneracy_relative_threshold,
+        )?;
+        let global = &registration.global_alignment;
+        non_negative(
+            "registration.global_alignment.rotation_range",
+            global.rotation_range,
+        )?;
+        positive(
+            "registration.global_alignment.rotation_step",
+            global.rotation_step,
+        )?;
+        non_negative(
+            "registration.global_alignment.translation_range",
+            global.translation_range,
+        )?;
+        positive(
+            "registration.global_alignment.resolution",
+            global.resolution,
+        )?;
+        at_least_one(
+            "registration.global_alignment.block_cells",
+            global.block_cells,
+        )?;
+        at_least_one("registration.global_alignment.levels", global.levels)?;
+        positive("registration.global_alignment.max_range", global.max_range)?;
+        at_least_one(
+            "registration.global_alignment.max_points",
+            global.max_points,
+        )?;
+        positive(
+            "registration.global_alignment.refine_gate",
+            global.refine_gate,
+        )?;
+        let failure = &registration.failure;
+        non_negative(
+            "registration.failure.min_inlier_fraction",
+            failure.min_inlier_fraction,
+        )?;
+        non_negative(
+            "registration.failure.verify_inlier_fraction",
+            failure.verify_inlier_fraction,
+        )?;
+        positive("registration.failure.max_rmse", failure.max_rmse)?;
+        positive(
+            "registration.failure.max_translation",
+            failure.max_translation,
+        )?;
+        positive("registration.failure.max_rotation", failure.max_rotation)?;
+        non_negative("registration.failure.jump_margin", failure.jump_margin)?;
         non_negative("noise.range_sigma", self.noise.range_sigma)?;
         non_negative("noise.bearing_sigma", self.noise.bearing_sigma)?;
         positive("association.max_distance", self.association.max_distance)?;

@@ -44,6 +44,7 @@
 
 #![warn(missing_docs)]
 
+pub mod align;
 pub mod assignment;
 pub mod associate;
 pub mod config;
