@@ -300,7 +300,7 @@ pub fn table_one(r: &Report) -> String {
     }
     let _ = writeln!(
         s,
-        "Working points: NIS gate M_d = {:.3}, displacement {:.2} m",
+        "Working points: decision threshold {:.3} (NIS gate M_d, or the tracker's motion test), displacement {:.2} m",
         p.threshold, d.threshold
     );
     s

@@ -155,7 +155,7 @@ impl DetectorConfig {
             },
             tracking: TrackingConfig {
                 enabled: false,
-                acceleration_sigma: 0.5,
+                acceleration_sigma: 0.3,
                 initial_velocity_sigma: 10.0,
                 gate_certainty: 0.9999,
                 max_association_distance: 3.0,
@@ -699,8 +699,10 @@ pub struct TrackingConfig {
     /// White-acceleration intensity σ_a of the constant-velocity model: continuous white
     /// noise acceleration of power spectral density q = σ_a² (per second), so the velocity
     /// of a coasting track diffuses by σ_a·√(t / 1 s) m/s over t seconds. Given in m/s²
-    /// (the acceleration of a one-second manoeuvre). Default 0.5: a walker at 1.2 m/s is
-    /// sure within a second at 37.5 Hz, a car that brakes is followed within ~0.5 s.
+    /// (the acceleration of a one-second manoeuvre). Default 0.3: measured on the shipped
+    /// scenarios, 0.5 left walkers at ~1 m/s hovering at the motion threshold (their
+    /// steady-state velocity σ ≈ 0.3 m/s) while 0.3 detects them with no more false
+    /// positives; a braking car is followed within about a second.
     pub acceleration_sigma: f64,
     /// Standard deviation of the velocity of a newborn track, per axis, m/s (default 10:
     /// an urban car at 36 km/h is one σ).
@@ -753,7 +755,7 @@ impl Default for TrackingConfig {
     fn default() -> Self {
         Self {
             enabled: true,
-            acceleration_sigma: 0.5,
+            acceleration_sigma: 0.3,
             initial_velocity_sigma: 10.0,
             gate_certainty: 0.9999,
             max_association_distance: 3.0,

@@ -341,10 +341,10 @@ fn a_car_that_stops_becomes_static() {
             .filter(|(t, _)| (1.0..2.0).contains(t))
             .all(|(_, r)| r.moving)
     );
-    // The constant-velocity filter lags a manoeuvre (its time constant at σ_a = 0.5 and a
-    // 5 cm measurement floor is about half a second): static within 1.5 s of the stop,
-    // and at rest within 3 s.
-    let after = reports.iter().filter(|(t, _)| *t > stop + 1.5);
+    // The constant-velocity filter lags a manoeuvre (its time constant at σ_a = 0.3 and a
+    // 5 cm measurement floor is about a second): static within 3 s of the stop, and at
+    // rest (under 0.2 m/s) within 4 s.
+    let after = reports.iter().filter(|(t, _)| *t > stop + 3.0);
     for (t, report) in after {
         assert!(
             !report.moving && report.motion_score < score_threshold(),
@@ -356,9 +356,9 @@ fn a_car_that_stops_becomes_static() {
             "t = {t}: {:?}",
             report.velocity_in_world
         );
-        if *t > stop + 3.0 {
+        if *t > stop + 4.0 {
             assert!(
-                report.velocity_in_world[0].abs() < 0.1,
+                report.velocity_in_world[0].abs() < 0.2,
                 "t = {t}: {:?}",
                 report.velocity_in_world
             );
