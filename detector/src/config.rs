@@ -172,6 +172,7 @@ impl DetectorConfig {
                 shape: ShapeConfig {
                     enabled: true,
                     min_points: 3,
+                    min_extent: 1.0,
                     max_points: 12,
                     normal_points: 32,
                     normal_radius: 0.5,
@@ -796,6 +797,11 @@ pub struct ShapeConfig {
     pub enabled: bool,
     /// Fewer points than this (in the observation or the template): centroid instead.
     pub min_points: usize,
+    /// Observations shorter than this (the length `√(12 λ_max)` of their eq. 2
+    /// covariance: a uniform segment of that length) are measured by their centroid,
+    /// metres (default 1: walkers and poles by centroid, vehicles and walls by shape; on
+    /// the scenarios, aligning walkers' few returns froze their tangential motion).
+    pub min_extent: f64,
     /// At most this many points (evenly subsampled) take part in the alignment, on each
     /// side (default 12).
     pub max_points: usize,
@@ -840,6 +846,7 @@ impl Default for ShapeConfig {
         Self {
             enabled: true,
             min_points: 3,
+            min_extent: 1.0,
             max_points: 12,
             normal_points: 32,
             normal_radius: 0.5,
@@ -1160,6 +1167,7 @@ impl DetectorConfig {
             });
         }
         at_least_one("tracking.shape.normal_points", shape.normal_points)?;
+        non_negative("tracking.shape.min_extent", shape.min_extent)?;
         positive("tracking.shape.normal_radius", shape.normal_radius)?;
         probability_open("tracking.shape.line_ratio", shape.line_ratio)?;
         positive(

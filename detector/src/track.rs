@@ -1016,7 +1016,16 @@ fn correct<V: VisibilityQuery + ?Sized>(
     let inflation = config.measurement_inflation;
     let mean = observation.mean();
     let predicted = track.filter.position();
-    let aligned = if config.shape.enabled {
+    // A compact object (a walker) is measured by its centroid: its few returns on an arc
+    // look like a short line to the alignment, which would then refuse to measure the
+    // motion along it.
+    let extent = {
+        let c = observation.cov();
+        let half_trace = 0.5 * (c[(0, 0)] + c[(1, 1)]);
+        let radius = (0.25 * (c[(0, 0)] - c[(1, 1)]).powi(2) + c[(0, 1)] * c[(0, 1)]).sqrt();
+        (12.0 * (half_trace + radius).max(0.0)).sqrt()
+    };
+    let aligned = if config.shape.enabled && extent >= config.shape.min_extent {
         track.shape.as_ref().and_then(|shape| {
             // Start from the prediction once the velocity is known, from the centroid's
             // displacement before.
