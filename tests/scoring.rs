@@ -63,6 +63,7 @@ fn cluster(beams: std::ops::Range<u32>, label: Label, nis: f64, displacement: f6
         nis: (label != Label::Unknown).then_some(nis),
         displacement: (label != Label::Unknown).then_some(displacement),
         p_occluded: Some(0.0),
+        track: None,
     }
 }
 
