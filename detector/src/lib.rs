@@ -15,9 +15,10 @@
 //! | module | stage | paper |
 //! |---|---|---|
 //! | [`scan`] | valid returns (REP 117), polar → Cartesian, planar transforms | II-C, eq. 1 |
-//! | [`register`] | ICP (point-to-point; point-to-line; coarse search) | II-B, III-A |
+//! | [`register`] | ICP (point-to-point; point-to-line; coarse search; solution remapping, failure detection) | II-B, III-A |
+//! | [`align`] | correlative global alignment without a prior (Olson 2009) | beyond |
 //! | [`integrate`] | buffer of m scans, registration chain, merged windows | III-C |
-//! | [`segment`] | Euclidean clustering of unordered points | II-A |
+//! | [`segment`] | Euclidean clustering of unordered points; range-adaptive breakpoint rule | II-A |
 //! | [`gaussian`] | per-return covariance and cluster moments | II-C, eq. 1–2 |
 //! | [`associate`] | one-to-one mutual nearest neighbours | III-A |
 //! | [`gate`] | NIS χ² gate and deterministic baseline | III-B, eq. 3 |
@@ -25,6 +26,10 @@
 //! | [`track`] | world-frame multi-object tracking, motion test on the velocity | beyond |
 //! | [`shape`] | shape-aware displacement (point-to-line alignment) | beyond |
 //! | [`assignment`] | Hungarian global assignment of gated pairs | beyond |
+//! | [`freespace`] | free-space evidence of motion from the rays, weighing the motion score | beyond (III-D in spirit) |
+//!
+//! [`DetectorConfig::paper`] runs the paper's stages alone, as first built;
+//! [`DetectorConfig::default`] adds those marked "beyond".
 //!
 //! ```
 //! use detector::{Detector, DetectorConfig, Scan};
