@@ -6,7 +6,9 @@ mod common;
 use common::{python_script, run, scratch};
 
 /// A short street whose one car drives into a building (a collision), with expectations
-/// that hold (`holds`) or not.
+/// that hold (`holds`) or not. The north side is two buildings with a gap between them: a
+/// corridor of two bare walls gives registration nothing along the street (the subject of
+/// `scenarios/featureless-road.ron`), and these tests are about `urbanscan test`.
 fn scenario(name: &str, expect: &str) -> String {
     format!(
         r#"(
@@ -16,7 +18,8 @@ fn scenario(name: &str, expect: &str) -> String {
     params: {{"car.speed": 6.0}},
     ego: (route: [(0.0, -1.75), (100.0, -1.75)], speed: Constant(5.0)),
     world: (buildings: [
-        (footprint: Rect(center: (50.0, 15.0), size: (100.0, 10.0))),
+        (footprint: Rect(center: (20.0, 15.0), size: (36.0, 10.0))),
+        (footprint: Rect(center: (75.0, 15.0), size: (50.0, 10.0))),
         (footprint: Rect(center: (50.0, -15.0), size: (100.0, 10.0))),
     ]),
     agents: [
