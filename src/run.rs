@@ -160,7 +160,7 @@ pub enum RunError {
 
 /// A scorer set up for a detector configuration.
 pub fn scorer_for(config: &DetectorConfig, scoring: &ScoringConfig) -> Scorer {
-    Scorer::new(
+    let scorer = Scorer::new(
         scoring.clone(),
         config
             .occlusion
@@ -168,7 +168,12 @@ pub fn scorer_for(config: &DetectorConfig, scoring: &ScoringConfig) -> Scorer {
             .then_some(config.occlusion.threshold),
         config.decision_threshold(),
         config.deterministic.threshold,
-    )
+    );
+    if config.tracking.enabled {
+        scorer.probabilistic_without_occlusion()
+    } else {
+        scorer
+    }
 }
 
 /// Runs a scenario through the whole loop, calling `observer` for every frame.

@@ -264,6 +264,9 @@ pub const LABEL_HISTORY: usize = 32;
 pub struct Scorer {
     config: ScoringConfig,
     occlusion_threshold: Option<f64>,
+    /// Whether the probabilistic labels are demoted by occlusion (the paper's gate); the
+    /// tracker's decisions are not.
+    probabilistic_occlusion: bool,
     history: VecDeque<BeamLabels>,
     /// Probabilistic scheme.
     pub probabilistic: SchemeScore,
@@ -296,6 +299,7 @@ impl Scorer {
         let bands = config.range_bands.len();
         Self {
             occlusion_threshold,
+            probabilistic_occlusion: true,
             history: VecDeque::with_capacity(LABEL_HISTORY),
             probabilistic: SchemeScore::new(bands, roc::nis_grid(&[nis_working])),
             deterministic: SchemeScore::new(bands, roc::distance_grid(&[distance_working])),
@@ -303,6 +307,14 @@ impl Scorer {
             moving_objects: 0,
             config,
         }
+    }
+
+    /// The same scorer for a detector whose probabilistic labels do not use the
+    /// occlusion demotion (the tracker's): its `roc_occlusion` then equals its `roc`, and
+    /// the curve at the working point still equals its labels.
+    pub fn probabilistic_without_occlusion(mut self) -> Self {
+        self.probabilistic_occlusion = false;
+        self
     }
 
     /// The settings.
@@ -446,7 +458,8 @@ impl Scorer {
         for (i, (c, id)) in result.clusters.iter().zip(identities).enumerate() {
             let label = label_of(c);
             let raw = score_of(c).unwrap_or(f64::NEG_INFINITY);
-            let with_occlusion = if self.demoted(c) {
+            let demotion_applies = scheme == Scheme::Deterministic || self.probabilistic_occlusion;
+            let with_occlusion = if demotion_applies && self.demoted(c) {
                 f64::NEG_INFINITY
             } else {
                 raw

@@ -144,7 +144,7 @@ fn invalid_input_exits_2_and_runs_nothing() {
     assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
-        stderr.contains("bad.ron:12:")
+        stderr.contains("bad.ron:13:")
             && stderr.contains("`$car.sped` is not a declared parameter"),
         "{stderr}"
     );

@@ -43,8 +43,17 @@ fn default_run_report_is_identical_across_runs_apart_from_timing() {
 
 #[test]
 fn roc_from_one_pass_equals_rerunning_at_a_threshold() {
+    for preset in ["default", "paper"] {
+        roc_from_one_pass_equals_rerunning_at_a_threshold_with(preset);
+    }
+}
+
+fn roc_from_one_pass_equals_rerunning_at_a_threshold_with(preset: &str) {
     let scenario = small_street();
-    let base = RunOptions::default();
+    let base = RunOptions {
+        detector: detector::DetectorConfig::preset(preset).unwrap(),
+        ..RunOptions::default()
+    };
     let one_pass = run::run(&scenario, &base, &mut NoObserver).unwrap();
 
     // Probabilistic: pick grid thresholds on either side of the working point.
@@ -53,10 +62,15 @@ fn roc_from_one_pass_equals_rerunning_at_a_threshold() {
         let j = grid.iter().position(|g| *g == t).unwrap();
         let (tp, fp) = one_pass.scorer.probabilistic.roc_occlusion.counts_above(j);
         let mut opts = base.clone();
-        opts.detector.gating.nis_threshold = Some(t);
+        if opts.detector.tracking.enabled {
+            // The tracker's motion test at the certainty whose χ²₂ quantile is `t`.
+            opts.detector.tracking.motion_certainty = detector::gate::certainty_of_nis_threshold(t);
+        } else {
+            opts.detector.gating.nis_threshold = Some(t);
+        }
         let rerun = run::run(&scenario, &opts, &mut NoObserver).unwrap();
         let c = rerun.scorer.probabilistic.tally.overall;
-        assert_eq!((c.tp, c.fp), (tp, fp), "NIS threshold {t}");
+        assert_eq!((c.tp, c.fp), (tp, fp), "{preset}: score threshold {t}");
         let (p, n) = one_pass.scorer.probabilistic.roc_occlusion.totals();
         assert_eq!(c.tp + c.fn_, p);
         assert_eq!(c.fp + c.tn, n);
