@@ -9,9 +9,17 @@
 //! baseline ([`crate::gate`], III-B, eq. 3) → occlusion probability
 //! ([`crate::occlude`], III-D, eq. 4–6) → labels.
 //!
-//! Labels: an associated cluster is `Dynamic` when its score exceeds the threshold and it
-//! is not explained by occlusion (`p_occluded > occlusion.threshold`, only when occlusion
-//! checking is enabled), else `Static`; a cluster without correspondence is `Unknown`.
+//! With tracking enabled (the default; off in [`crate::DetectorConfig::paper`]), two more
+//! stages follow: the clusters' newest returns go to the tracker in the world frame (the
+//! registration chain composed into `world_from_sensor`, [`crate::track`]), and each
+//! track's motion score is weighed by free-space evidence ([`crate::freespace`]); the
+//! cluster's `score` and `label` then come from its track. The paper's association, NIS
+//! and displacement are still computed (the deterministic baseline and the stored scores).
+//!
+//! Labels (the paper's pipeline): an associated cluster is `Dynamic` when its score exceeds
+//! the threshold and it is not explained by occlusion (`p_occluded > occlusion.threshold`,
+//! only when occlusion checking is enabled), else `Static`; a cluster without
+//! correspondence is `Unknown`.
 //! `nis`, `displacement` and `p_occluded` are stored for every associated cluster, so the
 //! decision at any other threshold can be recomputed from one pass.
 
@@ -287,8 +295,9 @@ impl Detector {
     /// become an observation in the world frame (the older scans of the window were
     /// observed before: using them again would count the same returns several times);
     /// the tracker associates, updates and judges motion; a cluster takes its track's
-    /// motion score as its score, and its label from the track (`Unknown` while the track
-    /// is tentative).
+    /// motion score, weighed by the track's free-space evidence ([`crate::freespace`]), as
+    /// its score, and is `Dynamic` when that exceeds the motion threshold (`Unknown` while
+    /// the track is tentative).
     fn track(
         &mut self,
         scan: &Scan,
