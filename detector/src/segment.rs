@@ -67,6 +67,19 @@ pub struct Breakpoint {
 }
 
 impl Breakpoint {
+    /// The range up to which `D(r)` is the floor, metres: `(d₀ − 3σ_r) sin(λ − Δφ) /
+    /// sin Δφ` (0 when the rule is degenerate or not finite).
+    pub fn floor_range(&self) -> f64 {
+        let spacing = self.angle_increment.abs();
+        let range = (self.floor - 3.0 * self.range_sigma) * (self.incidence - spacing).sin()
+            / spacing.sin();
+        if range.is_finite() && range > 0.0 {
+            range
+        } else {
+            0.0
+        }
+    }
+
     /// `D(r)` of the module documentation, metres, for a point at range `range` (m).
     /// Never below the floor; the floor alone when λ ≤ Δφ or a value is not finite.
     pub fn threshold(&self, range: f64) -> f64 {
@@ -98,9 +111,18 @@ pub fn adaptive_clusters(
     }
     let mut components = UnionFind::new(count);
     if breakpoint.floor.is_finite() && breakpoint.floor > 0.0 {
+        // Within the range where D(r) is the floor (with a 1 % margin on r², far above
+        // rounding) the threshold is known without the range itself.
+        let floor_range_sq = 0.99 * breakpoint.floor_range().powi(2);
         let thresholds: Vec<f64> = points
             .iter()
-            .map(|p| breakpoint.threshold(p[0].hypot(p[1])))
+            .map(|p| {
+                if p[0] * p[0] + p[1] * p[1] < floor_range_sq {
+                    breakpoint.floor
+                } else {
+                    breakpoint.threshold(p[0].hypot(p[1]))
+                }
+            })
             .collect();
         connect_adaptive(points, &thresholds, breakpoint.floor, &mut components);
     }
@@ -108,11 +130,12 @@ pub fn adaptive_clusters(
 }
 
 /// Joins every pair `(a, b)` with `|a − b| ≤ max(t_a, t_b)`, all thresholds at least
-/// `floor`. Cells are `floor / √2` wide, so the points of one cell are linked directly;
-/// from each occupied cell the cells within its largest threshold are searched (a
-/// binary search per column of the sorted cell list), and a pair is tested against the
-/// threshold of the point on the searching side: every linked pair is found from the
-/// side of its larger threshold.
+/// `floor`. Cells are `floor / √2` wide. Pairs within the floor are those of the fixed
+/// threshold ([`connect_within`]'s search); a pair farther apart is linked only by a point
+/// whose threshold exceeds the floor, so only cells holding one search the cells within
+/// their largest threshold (a binary search per column of the sorted cell list), testing
+/// each pair against the threshold of the point on the searching side: every linked pair
+/// is found from the side of its larger threshold.
 fn connect_adaptive(
     points: &[[f64; 2]],
     thresholds: &[f64],
@@ -121,15 +144,11 @@ fn connect_adaptive(
 ) {
     let cell_size = floor / std::f64::consts::SQRT_2;
     let grid = CellGrid::new(points, cell_size);
+    // Every pair within the floor: the fixed-threshold search (forward neighbours only).
+    connect_within_grid(points, &grid, floor, components);
     let cells = grid.cells();
-    for cell in cells {
-        let members = grid.members(cell);
-        if let Some((&(_, first), rest)) = members.split_first() {
-            for &(_, other) in rest {
-                components.union(first, other);
-            }
-        }
-    }
+    // Pairs farther apart than the floor are linked only by a point whose threshold
+    // exceeds it: only cells holding such a point search around themselves.
     for cell in cells {
         let members = grid.members(cell);
         let Some(&(_, representative)) = members.first() else {
@@ -139,6 +158,9 @@ fn connect_adaptive(
             .iter()
             .filter_map(|&(_, i)| thresholds.get(i).copied())
             .fold(floor, f64::max);
+        if largest <= floor {
+            continue;
+        }
         // Cells whose nearest points can be within `largest`: |Δcell| ≤ ⌈largest/size⌉ + 1
         // along each axis (the points sit anywhere inside their cells).
         let reach = ((largest / cell_size).ceil() as i64).saturating_add(1);
@@ -224,9 +246,18 @@ fn canonical_clusters(
 /// skipped when already in one component). The components equal those of the full
 /// pairwise test.
 fn connect_within(points: &[[f64; 2]], threshold: f64, components: &mut UnionFind) {
-    let cell_size = threshold / std::f64::consts::SQRT_2;
+    let grid = CellGrid::new(points, threshold / std::f64::consts::SQRT_2);
+    connect_within_grid(points, &grid, threshold, components);
+}
+
+/// [`connect_within`] on a grid already built with cells `threshold / √2` wide.
+fn connect_within_grid(
+    points: &[[f64; 2]],
+    grid: &CellGrid,
+    threshold: f64,
+    components: &mut UnionFind,
+) {
     let threshold_sq = threshold * threshold;
-    let grid = CellGrid::new(points, cell_size);
     let cells = grid.cells();
     // Points of one cell are mutually within the threshold.
     for cell in cells {
