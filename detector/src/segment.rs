@@ -151,9 +151,9 @@ fn connect_adaptive(
     // exceeds it: only cells holding such a point search around themselves.
     for cell in cells {
         let members = grid.members(cell);
-        let Some(&(_, representative)) = members.first() else {
+        if members.is_empty() {
             continue;
-        };
+        }
         let largest = members
             .iter()
             .filter_map(|&(_, i)| thresholds.get(i).copied())
@@ -187,27 +187,9 @@ fn connect_adaptive(
                 if other.key == cell.key {
                     continue;
                 }
-                let others = grid.members(other);
-                let Some(&(_, other_representative)) = others.first() else {
-                    continue;
-                };
-                if components.find(representative) == components.find(other_representative) {
-                    continue;
-                }
-                'pairs: for &(_, a) in members {
-                    let (Some(pa), Some(&ta)) = (points.get(a), thresholds.get(a)) else {
-                        continue;
-                    };
-                    let ta_sq = ta * ta;
-                    for &(_, b) in others {
-                        let Some(pb) = points.get(b) else { continue };
-                        let (ex, ey) = (pa[0] - pb[0], pa[1] - pb[1]);
-                        if ex * ex + ey * ey <= ta_sq {
-                            components.union(a, b);
-                            break 'pairs;
-                        }
-                    }
-                }
+                link_cells(points, members, grid.members(other), components, |a| {
+                    thresholds.get(a).map(|t| t * t)
+                });
             }
             position = next_column.max(position + 1);
         }
@@ -276,9 +258,9 @@ fn connect_within_grid(
     let mut cursors = [0usize; 3];
     for cell in cells {
         let members = grid.members(cell);
-        let Some(&(_, representative)) = members.first() else {
+        if members.is_empty() {
             continue;
-        };
+        }
         for (dx, cursor) in (0i64..=2).zip(cursors.iter_mut()) {
             let column = cell.key.0.saturating_add(dx);
             let (low, high) = if dx == 0 {
@@ -296,24 +278,41 @@ fn connect_within_grid(
                 if other.key > (column, high) {
                     break;
                 }
-                let others = grid.members(other);
-                let Some(&(_, other_representative)) = others.first() else {
-                    continue;
-                };
-                if components.find(representative) == components.find(other_representative) {
-                    continue;
-                }
-                'pairs: for &(_, a) in members {
-                    let Some(pa) = points.get(a) else { continue };
-                    for &(_, b) in others {
-                        let Some(pb) = points.get(b) else { continue };
-                        let (ex, ey) = (pa[0] - pb[0], pa[1] - pb[1]);
-                        if ex * ex + ey * ey <= threshold_sq {
-                            components.union(a, b);
-                            break 'pairs;
-                        }
-                    }
-                }
+                link_cells(points, members, grid.members(other), components, |_| {
+                    Some(threshold_sq)
+                });
+            }
+        }
+    }
+}
+
+/// Joins the components of two cells through their first pair `a ∈ members`,
+/// `b ∈ others` with `|a − b|² ≤ threshold_sq(a)`; nothing when they are already one.
+fn link_cells(
+    points: &[[f64; 2]],
+    members: &[((i64, i64), usize)],
+    others: &[((i64, i64), usize)],
+    components: &mut UnionFind,
+    threshold_sq: impl Fn(usize) -> Option<f64>,
+) {
+    let (Some(&(_, representative)), Some(&(_, other_representative))) =
+        (members.first(), others.first())
+    else {
+        return;
+    };
+    if components.find(representative) == components.find(other_representative) {
+        return;
+    }
+    for &(_, a) in members {
+        let (Some(pa), Some(limit)) = (points.get(a), threshold_sq(a)) else {
+            continue;
+        };
+        for &(_, b) in others {
+            let Some(pb) = points.get(b) else { continue };
+            let (ex, ey) = (pa[0] - pb[0], pa[1] - pb[1]);
+            if ex * ex + ey * ey <= limit {
+                components.union(a, b);
+                return;
             }
         }
     }

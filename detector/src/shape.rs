@@ -126,21 +126,7 @@ pub fn fit_box(points_in_world: &[[f64; 2]], steps: usize) -> Option<BoxFit> {
     for step in 0..steps {
         let angle = std::f64::consts::FRAC_PI_2 * step as f64 / steps as f64;
         let (s, c) = angle.sin_cos();
-        let mut bounds = [
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-        ];
-        for p in &points {
-            let (u, v) = (c * p[0] + s * p[1], -s * p[0] + c * p[1]);
-            bounds = [
-                bounds[0].min(u),
-                bounds[1].max(u),
-                bounds[2].min(v),
-                bounds[3].max(v),
-            ];
-        }
+        let bounds = rotated_bounds(&points, s, c);
         let score: f64 = points
             .iter()
             .map(|p| {
@@ -156,21 +142,7 @@ pub fn fit_box(points_in_world: &[[f64; 2]], steps: usize) -> Option<BoxFit> {
     }
     let (_, heading) = best?;
     let (s, c) = heading.sin_cos();
-    let mut bounds = [
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-    ];
-    for p in &points {
-        let (u, v) = (c * p[0] + s * p[1], -s * p[0] + c * p[1]);
-        bounds = [
-            bounds[0].min(u),
-            bounds[1].max(u),
-            bounds[2].min(v),
-            bounds[3].max(v),
-        ];
-    }
+    let bounds = rotated_bounds(&points, s, c);
     let (u, v) = (0.5 * (bounds[0] + bounds[1]), 0.5 * (bounds[2] + bounds[3]));
     Some(BoxFit {
         center: [c * u - s * v, s * u + c * v],
@@ -613,6 +585,27 @@ fn solve(
         rms,
         constrained_directions,
     })
+}
+
+/// `[min u, max u, min v, max v]` of the points in axes rotated by the angle whose sine
+/// and cosine are `s` and `c` (`u = c x + s y`, `v = −s x + c y`).
+fn rotated_bounds(points: &[[f64; 2]], s: f64, c: f64) -> [f64; 4] {
+    let mut bounds = [
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    ];
+    for p in points {
+        let (u, v) = (c * p[0] + s * p[1], -s * p[0] + c * p[1]);
+        bounds = [
+            bounds[0].min(u),
+            bounds[1].max(u),
+            bounds[2].min(v),
+            bounds[3].max(v),
+        ];
+    }
+    bounds
 }
 
 #[cfg(test)]

@@ -85,6 +85,15 @@ fn empty_and_single_point_inputs() {
 
 /// Single linkage by the definition: all pairs, then connected components.
 fn brute_force(points: &[[f64; 2]], threshold: f64) -> Vec<Vec<usize>> {
+    brute_force_linked(points, |a, b| (a[0] - b[0]).hypot(a[1] - b[1]) <= threshold)
+}
+
+/// The connected components of the relation `linked`, over all pairs, each sorted, in
+/// order of their smallest index.
+fn brute_force_linked(
+    points: &[[f64; 2]],
+    linked: impl Fn(&[f64; 2], &[f64; 2]) -> bool,
+) -> Vec<Vec<usize>> {
     let n = points.len();
     let mut label: Vec<usize> = (0..n).collect();
     let mut changed = true;
@@ -92,8 +101,7 @@ fn brute_force(points: &[[f64; 2]], threshold: f64) -> Vec<Vec<usize>> {
         changed = false;
         for i in 0..n {
             for j in 0..n {
-                let d = (points[i][0] - points[j][0]).hypot(points[i][1] - points[j][1]);
-                if d <= threshold && label[j] < label[i] {
+                if linked(&points[i], &points[j]) && label[j] < label[i] {
                     label[i] = label[j];
                     changed = true;
                 }
@@ -151,29 +159,9 @@ fn brute_force_adaptive(
         let r = p[0].hypot(p[1]);
         (r * spacing.sin() / (incidence - spacing).sin() + 3.0 * sigma).max(floor)
     };
-    let n = points.len();
-    let mut label: Vec<usize> = (0..n).collect();
-    let mut changed = true;
-    while changed {
-        changed = false;
-        for i in 0..n {
-            for j in 0..n {
-                let d = (points[i][0] - points[j][0]).hypot(points[i][1] - points[j][1]);
-                let t = threshold(&points[i]).max(threshold(&points[j]));
-                if d <= t && label[j] < label[i] {
-                    label[i] = label[j];
-                    changed = true;
-                }
-            }
-        }
-    }
-    let mut clusters: Vec<Vec<usize>> = Vec::new();
-    for root in 0..n {
-        let members: Vec<usize> = (0..n).filter(|&i| label[i] == root).collect();
-        if !members.is_empty() {
-            clusters.push(members);
-        }
-    }
+    let mut clusters = brute_force_linked(points, |a, b| {
+        (a[0] - b[0]).hypot(a[1] - b[1]) <= threshold(a).max(threshold(b))
+    });
     clusters.sort();
     clusters
 }
