@@ -152,6 +152,7 @@ impl DetectorConfig {
                 range_margin: 0.3,
                 threshold: 0.5,
                 seed: 0,
+                all_pairs: true,
             },
             tracking: TrackingConfig {
                 enabled: false,
@@ -636,6 +637,13 @@ pub struct OcclusionConfig {
     pub threshold: f64,
     /// Seed of the sampling (combined with the frame counter and cluster index).
     pub seed: u64,
+    /// Evaluate `p_occluded` for every associated pair (the paper), or only for the pairs
+    /// one of the gates calls dynamic (NIS above the gate or displacement above the
+    /// deterministic threshold): the only pairs whose labels occlusion can change. The
+    /// labels are the same either way; without it, `p_occluded` is absent on the other
+    /// pairs, so the ROC with occlusion (`roc_occlusion`) cannot demote them at lower
+    /// thresholds. Evaluating every pair takes a third of the default detector's time.
+    pub all_pairs: bool,
 }
 
 impl Default for OcclusionConfig {
@@ -648,6 +656,7 @@ impl Default for OcclusionConfig {
             range_margin: 0.3,
             threshold: 0.5,
             seed: 0,
+            all_pairs: false,
         }
     }
 }

@@ -104,18 +104,25 @@ pub fn draw_samples(
     } else {
         0.0
     };
+    // The unit vectors' sums give the circular mean bearing (sin and cos of a bearing
+    // are the offset over its range).
+    let (mut sin_sum, mut cos_sum) = (0.0, 0.0);
     let mut samples: Vec<(f64, f64)> = (0..count)
         .map(|_| {
             let u: f64 = rng.sample(StandardNormal);
             let v: f64 = rng.sample(StandardNormal);
             let x = gaussian.mean.x + l11 * u - sensor[0];
             let y = gaussian.mean.y + l21 * u + l22 * v - sensor[1];
-            (x.hypot(y), y.atan2(x))
+            let range = (x * x + y * y).sqrt();
+            if range > 0.0 {
+                sin_sum += y / range;
+                cos_sum += x / range;
+            } else {
+                cos_sum += 1.0;
+            }
+            (range, y.atan2(x))
         })
         .collect();
-    let (sin_sum, cos_sum) = samples.iter().fold((0.0, 0.0), |(s, c), (_, bearing)| {
-        (s + bearing.sin(), c + bearing.cos())
-    });
     let mean_bearing = sin_sum.atan2(cos_sum);
     let mut half_width = 0.0f64;
     let mut deviation_sq = 0.0;
@@ -129,7 +136,7 @@ pub fn draw_samples(
     }
     let sigma_bearing = (deviation_sq / samples.len().max(1) as f64).sqrt();
     // Sorted by bearing for the windowed visibility test.
-    samples.sort_by(|a, b| a.1.total_cmp(&b.1));
+    samples.sort_unstable_by(|a, b| a.1.total_cmp(&b.1));
     PolarSamples {
         samples,
         mean_bearing,

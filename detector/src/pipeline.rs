@@ -458,37 +458,74 @@ impl Detector {
                 && earlier.sizes.get(e).is_some_and(|&size| size >= min_points)
         })
         .collect();
-        let occlusion = if config.occlusion.enabled {
-            pair_occlusion_probabilities(
-                &pairs,
+        let nis_threshold = config.gating.threshold();
+        // Each pair's NIS (eq. 2) and displacement, the inputs of the two gates.
+        let gated: Vec<Option<(f64, f64)>> = pairs
+            .iter()
+            .map(|&(c, e)| {
+                let (now, before) = (current.get(c)?, earlier.gaussians.get(e)?);
+                let innovation = before.mean - now.mean;
+                let nis = gate::nis(
+                    &innovation,
+                    &before.cov,
+                    &now.cov,
+                    config.gating.covariance_floor,
+                );
+                Some((nis, innovation.norm()))
+            })
+            .collect();
+        let occlusion: Vec<Option<f64>> = if config.occlusion.enabled {
+            // Occlusion only explains apparent motion: unless asked for every pair, only
+            // the pairs a gate calls dynamic are evaluated (the labels are the same).
+            let evaluated: Vec<usize> =
+                (0..pairs.len())
+                    .filter(|&index| {
+                        config.occlusion.all_pairs
+                            || gated.get(index).copied().flatten().is_some_and(
+                                |(nis, displacement)| {
+                                    gate::is_dynamic_probabilistic(nis, nis_threshold)
+                                        || gate::is_dynamic_deterministic(
+                                            displacement,
+                                            config.deterministic.threshold,
+                                        )
+                                },
+                            )
+                    })
+                    .collect();
+            let evaluated_pairs: Vec<(usize, usize)> = evaluated
+                .iter()
+                .filter_map(|&index| pairs.get(index).copied())
+                .collect();
+            // Each pair's value is independent of which other pairs are evaluated (one
+            // random stream per frame, view and cluster).
+            let values = pair_occlusion_probabilities(
+                &evaluated_pairs,
                 current,
                 &earlier.gaussians,
                 earlier_sensor,
                 &config.occlusion,
                 frame,
-            )
+            );
+            let mut occlusion = vec![None; pairs.len()];
+            for (&index, value) in evaluated.iter().zip(values) {
+                if let Some(slot) = occlusion.get_mut(index) {
+                    *slot = Some(value);
+                }
+            }
+            occlusion
         } else {
             Vec::new()
         };
-        let nis_threshold = config.gating.threshold();
         let mut associations = Vec::with_capacity(pairs.len());
         for (pair_index, &(c, e)) in pairs.iter().enumerate() {
-            let (Some(now), Some(before), Some(cluster)) = (
-                current.get(c),
+            let (Some(before), Some(cluster), Some(Some((nis, displacement)))) = (
                 earlier.gaussians.get(e),
                 clusters.get_mut(c),
+                gated.get(pair_index).copied(),
             ) else {
                 continue;
             };
-            let innovation = before.mean - now.mean;
-            let nis = gate::nis(
-                &innovation,
-                &before.cov,
-                &now.cov,
-                config.gating.covariance_floor,
-            );
-            let displacement = innovation.norm();
-            let p_occluded = occlusion.get(pair_index).copied();
+            let p_occluded = occlusion.get(pair_index).copied().flatten();
             let explained = p_occluded.is_some_and(|p| p > config.occlusion.threshold);
             let label_of = |moved: bool| {
                 if moved && !explained {

@@ -59,10 +59,12 @@
 //! * **Covariance**: the residual variance times the inverse Hessian at the solution, the
 //!   prior's variance along degenerate directions, and the least-constrained direction.
 
+use std::cell::OnceCell;
+
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
 use crate::align::{LikelihoodGrid, align, sample_points, sample_points_by_normal};
-use crate::config::{CoarseSearchConfig, IcpMethod, RegistrationConfig};
+use crate::config::{CoarseSearchConfig, GlobalAlignmentConfig, IcpMethod, RegistrationConfig};
 use crate::result::Registration;
 use crate::scan::{Pose2, wrap_angle};
 use crate::spatial::PointTree;
@@ -73,8 +75,18 @@ pub struct ReferenceScan {
     points: Vec<[f64; 2]>,
     normals: Vec<Option<[f64; 2]>>,
     tree: PointTree,
-    /// The likelihood grid of the global alignment (when enabled).
-    grid: Option<LikelihoodGrid>,
+    /// The settings the likelihood grid is built with (when global alignment is enabled).
+    grid_settings: Option<GridSettings>,
+    /// The likelihood grid of the global alignment, built on first use: most pairs never
+    /// need it (only without a prior, after a failure, or when prior and data disagree).
+    grid: OnceCell<Option<LikelihoodGrid>>,
+}
+
+/// What [`ReferenceScan::grid`] needs from the configuration to build the grid later.
+struct GridSettings {
+    normal_max_distance: f64,
+    normal_range_factor: f64,
+    global_alignment: GlobalAlignmentConfig,
 }
 
 impl ReferenceScan {
@@ -94,33 +106,46 @@ impl ReferenceScan {
             config.normal_range_factor,
         );
         let tree = PointTree::new(&points);
-        let grid = if config.global_alignment.enabled {
-            // Consecutive returns on one surface: both with a normal, the normals within
-            // 30°, closer than the normals' neighbour limit.
-            let linked: Vec<bool> = points
-                .windows(2)
-                .zip(normals.windows(2))
-                .map(|(p, n)| match (p, n) {
-                    ([a, b], [Some(m), Some(n)]) => {
-                        let limit = config
-                            .normal_max_distance
-                            .max(config.normal_range_factor * (a[0] * a[0] + a[1] * a[1]).sqrt());
-                        (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) <= limit * limit
-                            && (m[0] * n[0] + m[1] * n[1]).abs() > 30f64.to_radians().cos()
-                    }
-                    _ => false,
-                })
-                .collect();
-            LikelihoodGrid::new(&points, &linked, &config.global_alignment)
-        } else {
-            None
-        };
+        let grid_settings = config.global_alignment.enabled.then(|| GridSettings {
+            normal_max_distance: config.normal_max_distance,
+            normal_range_factor: config.normal_range_factor,
+            global_alignment: config.global_alignment.clone(),
+        });
         ReferenceScan {
             points,
             normals,
             tree,
-            grid,
+            grid_settings,
+            grid: OnceCell::new(),
         }
+    }
+
+    /// The likelihood grid of the global alignment (None when it is disabled or there is
+    /// nothing to rasterise), built on first use.
+    fn grid(&self) -> Option<&LikelihoodGrid> {
+        let settings = self.grid_settings.as_ref()?;
+        self.grid
+            .get_or_init(|| {
+                // Consecutive returns on one surface: both with a normal, the normals
+                // within 30°, closer than the normals' neighbour limit.
+                let linked: Vec<bool> = self
+                    .points
+                    .windows(2)
+                    .zip(self.normals.windows(2))
+                    .map(|(p, n)| match (p, n) {
+                        ([a, b], [Some(m), Some(n)]) => {
+                            let limit = settings.normal_max_distance.max(
+                                settings.normal_range_factor * (a[0] * a[0] + a[1] * a[1]).sqrt(),
+                            );
+                            (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) <= limit * limit
+                                && (m[0] * n[0] + m[1] * n[1]).abs() > 30f64.to_radians().cos()
+                        }
+                        _ => false,
+                    })
+                    .collect();
+                LikelihoodGrid::new(&self.points, &linked, &settings.global_alignment)
+            })
+            .as_ref()
     }
 
     /// Number of reference points.
@@ -268,8 +293,7 @@ pub fn register_with_prior(
         estimate = coarse_search(reference, &current, estimate, &config.coarse_search);
     }
     let global = &config.global_alignment;
-    let grid = reference.grid.as_ref().filter(|_| global.enabled);
-    let Some(grid) = grid else {
+    if !global.enabled {
         let mut registration = icp(
             reference,
             &current,
@@ -282,17 +306,24 @@ pub fn register_with_prior(
             registration.converged &= plausible(&registration, config);
         }
         return Some(registration);
-    };
-    let samples = if global.normal_space_sampling {
-        let current_normals = fit_normals(
-            &current,
-            config.normal_neighbours,
-            config.normal_max_distance,
-            config.normal_range_factor,
-        );
-        sample_points_by_normal(&current, &current_normals, global)
-    } else {
-        sample_points(&current, global)
+    }
+    // The grid and the current scan's samples are only built when an alignment or a
+    // correlative score is needed (a minority of pairs).
+    let samples = OnceCell::new();
+    let samples = || {
+        samples.get_or_init(|| {
+            if global.normal_space_sampling {
+                let current_normals = fit_normals(
+                    &current,
+                    config.normal_neighbours,
+                    config.normal_max_distance,
+                    config.normal_range_factor,
+                );
+                sample_points_by_normal(&current, &current_normals, global)
+            } else {
+                sample_points(&current, global)
+            }
+        })
     };
     let refine_gate = global.refine_gate.clamp(
         config.min_correspondence_distance,
@@ -302,7 +333,7 @@ pub fn register_with_prior(
     );
     // Global alignment around `centre`, refined by ICP.
     let acquire = |centre: Pose2| {
-        let alignment = align(grid, &samples, centre, global)?;
+        let alignment = align(reference.grid()?, samples(), centre, global)?;
         let mut registration = icp(
             reference,
             &current,
@@ -314,8 +345,12 @@ pub fn register_with_prior(
         registration.global_alignment = true;
         Some(registration)
     };
-    let score =
-        |registration: &Registration| grid.score(&samples, &registration.previous_from_current);
+    // Only evaluated once an alignment exists, so the grid is there (0 otherwise).
+    let score = |registration: &Registration| {
+        reference.grid().map_or(0, |grid| {
+            grid.score(samples(), &registration.previous_from_current)
+        })
+    };
     let no_prior = !prior_spread.is_finite();
     let mut best = if no_prior { acquire(estimate) } else { None };
     let mut best = match best.take() {

@@ -147,6 +147,15 @@ fn connect_adaptive(
     // Every pair within the floor: the fixed-threshold search (forward neighbours only).
     connect_within_grid(points, &grid, floor, components);
     let cells = grid.cells();
+    // The occupied columns: `(column, first cell, one past the last cell)` of the sorted
+    // cells, so that a search visits each column's run without searching for its end.
+    let mut columns: Vec<(i64, usize, usize)> = Vec::new();
+    for (position, cell) in cells.iter().enumerate() {
+        match columns.last_mut() {
+            Some(column) if column.0 == cell.key.0 => column.2 = position + 1,
+            _ => columns.push((cell.key.0, position, position + 1)),
+        }
+    }
     // Pairs farther apart than the floor are linked only by a point whose threshold
     // exceeds it: only cells holding such a point search around themselves.
     for cell in cells {
@@ -165,23 +174,19 @@ fn connect_adaptive(
         // along each axis (the points sit anywhere inside their cells).
         let reach = ((largest / cell_size).ceil() as i64).saturating_add(1);
         let (cx, cy) = cell.key;
-        let last_column = cx.saturating_add(reach);
-        // Each occupied column within reach: one contiguous run of the sorted cells.
-        let mut position =
-            cells.partition_point(|other| other.key < (cx.saturating_sub(reach), i64::MIN));
-        while let Some(column) = cells.get(position).map(|other| other.key.0) {
-            if column > last_column {
+        let (first_column, last_column) = (cx.saturating_sub(reach), cx.saturating_add(reach));
+        let (low, high) = (cy.saturating_sub(reach), cy.saturating_add(reach));
+        let first = columns.partition_point(|column| column.0 < first_column);
+        for &(_, start, end) in columns.get(first..).unwrap_or_default() {
+            let Some(run) = cells.get(start..end) else {
+                continue;
+            };
+            if run.first().is_some_and(|other| other.key.0 > last_column) {
                 break;
             }
-            let next_column = position
-                + cells
-                    .get(position..)
-                    .unwrap_or_default()
-                    .partition_point(|other| other.key.0 == column);
-            let run = cells.get(position..next_column).unwrap_or_default();
-            let start = run.partition_point(|other| other.key.1 < cy.saturating_sub(reach));
-            for other in run.get(start..).unwrap_or_default() {
-                if other.key.1 > cy.saturating_add(reach) {
+            let from = run.partition_point(|other| other.key.1 < low);
+            for other in run.get(from..).unwrap_or_default() {
+                if other.key.1 > high {
                     break;
                 }
                 if other.key == cell.key {
@@ -191,7 +196,6 @@ fn connect_adaptive(
                     thresholds.get(a).map(|t| t * t)
                 });
             }
-            position = next_column.max(position + 1);
         }
     }
 }

@@ -193,6 +193,48 @@ fn decisions_at_other_thresholds_recompute_from_the_stored_scores() {
 }
 
 #[test]
+fn occlusion_on_the_gated_pairs_only_keeps_every_label() {
+    let (scans, _, _) = driving_sequence(12);
+    let all = DetectorConfig::paper();
+    assert!(all.occlusion.all_pairs);
+    let mut gated = all.clone();
+    gated.occlusion.all_pairs = false;
+    // A low displacement threshold so that both kinds of pairs occur.
+    for deterministic in [0.05, 0.3] {
+        let (mut every, mut some) = (all.clone(), gated.clone());
+        every.deterministic.threshold = deterministic;
+        some.deterministic.threshold = deterministic;
+        let nis_threshold = some.gating.threshold();
+        let (mut a, mut b) = (Detector::new(every), Detector::new(some));
+        let (mut evaluated, mut skipped) = (0, 0);
+        for scan in &scans {
+            let (full, partial) = (a.process(scan), b.process(scan));
+            assert_eq!(full.clusters.len(), partial.clusters.len());
+            for (x, y) in full.clusters.iter().zip(&partial.clusters) {
+                assert_eq!(
+                    (x.label, x.label_deterministic),
+                    (y.label, y.label_deterministic)
+                );
+                assert_eq!((x.nis, x.displacement), (y.nis, y.displacement));
+                let (Some(nis), Some(displacement)) = (x.nis, x.displacement) else {
+                    assert!(x.p_occluded.is_none() && y.p_occluded.is_none());
+                    continue;
+                };
+                assert!(x.p_occluded.is_some());
+                if nis > nis_threshold || displacement > deterministic {
+                    assert_eq!(y.p_occluded, x.p_occluded);
+                    evaluated += 1;
+                } else {
+                    assert_eq!(y.p_occluded, None);
+                    skipped += 1;
+                }
+            }
+        }
+        assert!(evaluated > 0 && skipped > 0, "{evaluated} {skipped}");
+    }
+}
+
+#[test]
 fn every_associated_cluster_carries_its_scores() {
     let (scans, _, _) = driving_sequence(9);
     let mut detector = Detector::new(DetectorConfig::paper());
