@@ -1,7 +1,7 @@
 //! # urbanscan
 //!
 //! The closed loop: simulate ([`sim`]) → detect ([`detector`]) → score against ground
-//! truth ([`score`], [`roc`]) → report ([`report`], [`plot`]). The `urbanscan` binary is
+//! truth ([`score`], [`roc`], [`mot`]) → report ([`report`], [`plot`]). The `urbanscan` binary is
 //! thin glue over these functions.
 
 pub mod bench;
@@ -10,6 +10,7 @@ pub mod dataset;
 pub mod defaults;
 pub mod eval;
 pub mod expect;
+pub mod mot;
 pub mod output;
 pub mod plot;
 pub mod recorded;

@@ -985,6 +985,22 @@ fn run_cmd(
         rep.timing.detector_frames_per_s,
         rep.timing.wall_s
     );
+    if let Some(m) = &rep.mot {
+        println!(
+            "CLEAR MOT (gate {} m): MOTA {}, MOTP {} m, {} matches, {} switches, {} misses, {} false positives, {} fragmentations over {} object-frames",
+            rep.scoring.mot_gate,
+            m.mota
+                .map_or_else(|| "n/a".to_string(), |v| format!("{v:.3}")),
+            m.motp
+                .map_or_else(|| "n/a".to_string(), |v| format!("{v:.3}")),
+            m.counts.matches,
+            m.counts.switches,
+            m.counts.misses,
+            m.counts.false_positives,
+            m.counts.fragmentations,
+            m.counts.object_frames
+        );
+    }
     let rrd = if viz.no_rerun { "" } else { ", run.rrd" };
     println!(
         "Wrote {}/{{report.json, roc.svg, summary.md{rrd}}}",

@@ -6,6 +6,7 @@ use std::fmt::Write as _;
 
 use serde::Serialize;
 
+use crate::mot::MotReport;
 use crate::roc::RocAccumulator;
 use crate::run::{RegistrationSummary, RunOutcome, Timing};
 use crate::score::{Counts, SchemeScore, ScoringConfig, Tally};
@@ -159,6 +160,10 @@ pub struct Report {
     pub probabilistic: SchemeReport,
     /// Deterministic baseline.
     pub deterministic: SchemeReport,
+    /// CLEAR MOT metrics of the detector's confirmed dynamic tracks against the
+    /// ground-truth moving objects ([`crate::mot`]); `null` for a detector without
+    /// tracking (the paper preset).
+    pub mot: Option<MotReport>,
     /// Registration error against the true sensor motion.
     pub registration: RegistrationSummary,
     /// Contacts between bodies.
@@ -218,6 +223,11 @@ impl Report {
                 detector.deterministic.threshold,
                 bands,
             ),
+            mot: outcome
+                .scorer
+                .mot
+                .as_ref()
+                .map(|m| MotReport::from(&m.counts)),
             registration: outcome.registration.summary(),
             collisions: outcome.collisions,
             scoring: outcome.scorer.config().clone(),
@@ -397,6 +407,32 @@ pub fn summary_markdown(r: &Report) -> String {
             b.rates.tn,
             pct(b.rates.tpr),
             pct(b.rates.fpr)
+        );
+    }
+    if let Some(m) = &r.mot {
+        let _ = writeln!(s, "\n## Tracking (CLEAR MOT)\n");
+        let _ = writeln!(
+            s,
+            "Confirmed dynamic tracks against the ground-truth moving objects, gate {} m (see docs/scoring.md).\n",
+            r.scoring.mot_gate
+        );
+        let _ = writeln!(
+            s,
+            "| MOTA | MOTP (m) | object-frames | matches | switches | misses | false positives | fragmentations |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+        let c = &m.counts;
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
+            num(m.mota),
+            num(m.motp),
+            c.object_frames,
+            c.matches,
+            c.switches,
+            c.misses,
+            c.false_positives,
+            c.fragmentations
         );
     }
     let reg = &r.registration;

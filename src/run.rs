@@ -170,7 +170,7 @@ pub fn scorer_for(config: &DetectorConfig, scoring: &ScoringConfig) -> Scorer {
         config.deterministic.threshold,
     );
     if config.tracking.enabled {
-        scorer.probabilistic_without_occlusion()
+        scorer.probabilistic_without_occlusion().with_mot()
     } else {
         scorer
     }

@@ -21,6 +21,7 @@ use serde::{Deserialize, Serialize};
 use sim::ScanTruth;
 use sim::truth::Class;
 
+use crate::mot::{self, MotAccumulator, MotFrame};
 use crate::roc::{self, RocAccumulator};
 
 /// Settings of the scoring.
@@ -35,6 +36,9 @@ pub struct ScoringConfig {
     pub static_speed: f64,
     /// Upper edges of the range bands, metres (the last band is open).
     pub range_bands: Vec<f64>,
+    /// CLEAR MOT gate, metres: a ground-truth moving object and a track farther apart
+    /// than this cannot be matched ([`crate::mot`]).
+    pub mot_gate: f64,
 }
 
 impl Default for ScoringConfig {
@@ -43,6 +47,7 @@ impl Default for ScoringConfig {
             min_beams: 3,
             static_speed: 0.1,
             range_bands: vec![10.0, 20.0, 40.0],
+            mot_gate: 2.0,
         }
     }
 }
@@ -163,6 +168,9 @@ pub struct FrameScore {
     pub deterministic: Counts,
     /// Number of ground-truth moving objects in the frame.
     pub moving_objects: u32,
+    /// The frame's CLEAR MOT input (ground-truth moving objects, confirmed dynamic
+    /// tracks, their distances), when the scorer computes CLEAR MOT ([`Scorer::with_mot`]).
+    pub mot: Option<MotFrame>,
 }
 
 impl Default for Identity {
@@ -276,6 +284,8 @@ pub struct Scorer {
     pub frames: u64,
     /// Ground-truth moving object-frames.
     pub moving_objects: u64,
+    /// CLEAR MOT of the tracks (`None` unless asked for with [`Scorer::with_mot`]).
+    pub mot: Option<MotAccumulator>,
 }
 
 /// Per-instance facts of the current frame.
@@ -284,6 +294,8 @@ struct ObjectFacts {
     class: Class,
     status: Status,
     range: f64,
+    /// `sensor_from_object` translation, metres.
+    position: [f64; 2],
 }
 
 impl Scorer {
@@ -305,6 +317,7 @@ impl Scorer {
             deterministic: SchemeScore::new(bands, roc::distance_grid(&[distance_working])),
             frames: 0,
             moving_objects: 0,
+            mot: None,
             config,
         }
     }
@@ -314,6 +327,13 @@ impl Scorer {
     /// the curve at the working point still equals its labels.
     pub fn probabilistic_without_occlusion(mut self) -> Self {
         self.probabilistic_occlusion = false;
+        self
+    }
+
+    /// The same scorer, also computing the CLEAR MOT metrics of the detector's tracks
+    /// ([`crate::mot`]; for detectors with tracking).
+    pub fn with_mot(mut self) -> Self {
+        self.mot = Some(MotAccumulator::new());
         self
     }
 
@@ -394,6 +414,7 @@ impl Scorer {
                     class: o.class,
                     status,
                     range,
+                    position: [o.pose_in_sensor.x, o.pose_in_sensor.y],
                 },
             );
         }
@@ -409,9 +430,17 @@ impl Scorer {
             .collect();
         self.moving_objects += moving.len() as u64;
 
+        let mot = self.mot.as_mut().map(|acc| {
+            let objects: Vec<(u32, [f64; 2])> =
+                moving.iter().map(|(i, f)| (*i, f.position)).collect();
+            let input = MotFrame::new(&objects, &mot::hypotheses(result), self.config.mot_gate);
+            acc.update(&input);
+            input
+        });
         let mut score = FrameScore {
             identities: identities.clone(),
             moving_objects: moving.len() as u32,
+            mot,
             ..FrameScore::default()
         };
         for scheme in [Scheme::Probabilistic, Scheme::Deterministic] {
@@ -555,5 +584,9 @@ impl Scorer {
         self.deterministic.merge(&o.deterministic);
         self.frames += o.frames;
         self.moving_objects += o.moving_objects;
+        // The counts add up; the matching state is per run and does not carry over.
+        if let (Some(a), Some(b)) = (self.mot.as_mut(), o.mot.as_ref()) {
+            a.counts.add(&b.counts);
+        }
     }
 }
