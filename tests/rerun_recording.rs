@@ -114,6 +114,8 @@ fn a_run_records_the_whole_loop_in_run_rrd() {
         "detector/associations",
         "detector/dynamic",
         "detector/occluded",
+        "tracks/velocity",
+        "tracks/covariance",
         "score/outcomes",
     ];
     for layer in per_scan {
@@ -235,6 +237,78 @@ fn a_run_records_the_whole_loop_in_run_rrd() {
         dynamic_boxes >= counts["tp"].as_u64().unwrap() + counts["fp"].as_u64().unwrap(),
         "every TP or FP is a dynamic cluster"
     );
+
+    // The confirmed tracks of every scan, as the same run in process has them.
+    let expected = confirmed_tracks(&scenario, 1.0);
+    assert_eq!(expected.len() as u64, frames);
+    assert!(
+        expected.iter().any(|ids| !ids.is_empty()),
+        "the run confirms tracks: {expected:?}"
+    );
+    let mut labels: BTreeMap<String, u64> = BTreeMap::new();
+    for (scan, ids) in expected.iter().enumerate() {
+        for id in ids {
+            *labels.entry(format!("#{id}")).or_default() += 1;
+        }
+        for space in ["world", "sensor"] {
+            let per_scan = |entity: &str, component: &str| {
+                s[format!("/{space}/{entity}")]["per_scan"][scan.to_string()][component]
+                    .as_u64()
+                    .unwrap_or(0)
+            };
+            let n = ids.len() as u64;
+            assert_eq!(
+                per_scan("tracks/velocity", "Arrows2D:vectors"),
+                n,
+                "/{space}/tracks/velocity, scan {scan}"
+            );
+            assert_eq!(per_scan("tracks/velocity", "Arrows2D:origins"), n);
+            assert_eq!(per_scan("tracks/velocity", "Arrows2D:labels"), n);
+            assert_eq!(
+                per_scan("tracks/covariance", "LineStrips2D:strips"),
+                n,
+                "/{space}/tracks/covariance, scan {scan}"
+            );
+        }
+    }
+    for space in ["world", "sensor"] {
+        let recorded: BTreeMap<String, u64> = s[format!("/{space}/tracks/velocity")]["labels"]
+            .as_object()
+            .unwrap()
+            .iter()
+            .map(|(k, v)| (k.clone(), v.as_u64().unwrap()))
+            .collect();
+        assert_eq!(recorded, labels, "track ids of /{space}/tracks/velocity");
+    }
+}
+
+/// Per frame, the ids of the confirmed tracks of a run of `path` (the binary's defaults).
+fn confirmed_tracks(path: &Path, duration: f64) -> Vec<Vec<u64>> {
+    struct Tracks(Vec<Vec<u64>>);
+    impl urbanscan::run::FrameObserver for Tracks {
+        fn frame(
+            &mut self,
+            _frame: &sim::Frame,
+            result: &detector::FrameResult,
+            _score: &urbanscan::score::FrameScore,
+            _reg: Option<&urbanscan::run::RegistrationError>,
+        ) {
+            self.0.push(
+                result
+                    .clusters
+                    .iter()
+                    .filter_map(|c| c.track.filter(|t| t.confirmed).map(|t| t.id))
+                    .collect(),
+            );
+        }
+    }
+    let text = std::fs::read_to_string(path).unwrap();
+    let scenario = sim::scenario::parse(&text, "small-street.ron").unwrap();
+    let mut options = urbanscan::run::RunOptions::default();
+    options.sim.duration = Some(duration);
+    let mut tracks = Tracks(Vec::new());
+    urbanscan::run::run(&scenario, &options, &mut tracks).unwrap();
+    tracks.0
 }
 
 #[test]
@@ -384,6 +458,8 @@ fn detect_saves_a_recording_without_ground_truth() {
         "detector/clusters",
         "detector/associations",
         "detector/dynamic",
+        "tracks/velocity",
+        "tracks/covariance",
     ] {
         assert_eq!(
             rows.get(&format!("/sensor/{layer}")),

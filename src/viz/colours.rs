@@ -42,6 +42,10 @@ pub const PREVIOUS: [u8; 4] = [90, 140, 255, 200];
 pub const ASSOCIATION: [u8; 4] = [255, 255, 255, 160];
 /// Clusters demoted to static by occlusion checking.
 pub const OCCLUDED: [u8; 4] = [220, 80, 255, 255];
+/// A confirmed track whose cluster is labelled dynamic.
+pub const TRACK_MOVING: [u8; 4] = [255, 120, 40, 255];
+/// A confirmed track whose cluster is labelled static.
+pub const TRACK_STATIC: [u8; 4] = [120, 200, 255, 255];
 /// True positive marker.
 pub const TRUE_POSITIVE: [u8; 4] = [40, 220, 70, 255];
 /// False positive marker.

@@ -9,7 +9,8 @@
 //! Under each: `static/` (buildings, furniture, parked cars, routes; world only), `ego/`,
 //! `fov`, `scan/returns`, `truth/` (ground-truth boxes and velocities; simulated runs
 //! only), `detector/` (clusters, the aligned previous buffer, associations, dynamic
-//! detections, occlusion demotions) and `score/outcomes` (TP/FP/FN markers; simulated
+//! detections, occlusion demotions), `tracks/` (the tracker's confirmed tracks: id,
+//! velocity, velocity covariance) and `score/outcomes` (TP/FP/FN markers; simulated
 //! runs only). Time series live under `metrics/`, text entries under `log`.
 
 /// The world space.
@@ -50,6 +51,13 @@ pub const ASSOCIATIONS: &str = "detector/associations";
 pub const DYNAMIC: &str = "detector/dynamic";
 /// Clusters demoted to static by occlusion checking, relative to a space root.
 pub const OCCLUDED: &str = "detector/occluded";
+/// Confirmed tracks' velocities as 1 s arrows from their cluster's mean, labelled with
+/// the track id (`#id`), coloured moving / static, relative to a space root: one
+/// instance per confirmed track.
+pub const TRACK_VELOCITY: &str = "tracks/velocity";
+/// Confirmed tracks' 2σ velocity-covariance ellipses (of the 1 s arrow's tip, centred
+/// on it), same order and colours as [`TRACK_VELOCITY`], relative to a space root.
+pub const TRACK_COVARIANCE: &str = "tracks/covariance";
 /// Scoring outcomes (TP, FP at cluster means; FN at missed objects), relative to a space root.
 pub const OUTCOMES: &str = "score/outcomes";
 

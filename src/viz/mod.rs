@@ -5,7 +5,8 @@
 //! static scene once, then per scan — on a `scan` sequence timeline and a `sim_time`
 //! timeline — the ego, the field of view, the returns coloured by ground-truth class, the
 //! ground-truth boxes and velocities, the detector's clusters, previous buffer,
-//! associations, dynamic detections and occlusion demotions, and the scoring outcomes;
+//! associations, dynamic detections and occlusion demotions, the tracker's confirmed
+//! tracks (id, velocity arrow, 2σ velocity-covariance ellipse), and the scoring outcomes;
 //! time series (ICP, clusters, running TPR/FPR, frames/s) and a text log of notable events.
 //! [`DetectRecorder`] does the same for recorded logs (`urbanscan detect`), without the
 //! ground-truth layers. The entity tree is described in [`entities`]; class colours come
@@ -61,6 +62,10 @@ const SMALL_CLUSTER_SEGMENTS: usize = 6;
 const FOV_RADIUS: f64 = 30.0;
 /// Ellipses are drawn at this many standard deviations.
 const SIGMAS: f64 = 3.0;
+/// Track velocity-covariance ellipses are drawn at this many standard deviations.
+const TRACK_SIGMAS: f64 = 2.0;
+/// Track velocity arrows show this many seconds of motion.
+const TRACK_ARROW_S: f64 = 1.0;
 
 /// Where a recording goes.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
@@ -290,6 +295,8 @@ struct Space {
     associations: EntityPath,
     dynamic: EntityPath,
     occluded: EntityPath,
+    track_velocity: EntityPath,
+    track_covariance: EntityPath,
     outcomes: EntityPath,
 }
 
@@ -307,6 +314,8 @@ impl Space {
             associations: p(entities::ASSOCIATIONS),
             dynamic: p(entities::DYNAMIC),
             occluded: p(entities::OCCLUDED),
+            track_velocity: p(entities::TRACK_VELOCITY),
+            track_covariance: p(entities::TRACK_COVARIANCE),
             outcomes: p(entities::OUTCOMES),
         }
     }
@@ -691,12 +700,54 @@ impl Recorder {
                         .map(|c| format!("occluded, p {:.2}", c.p_occluded.unwrap_or(f64::NAN))),
                 );
 
+            // Confirmed tracks: the 1 s velocity arrow from the cluster's mean, labelled
+            // with the id, and the 2σ ellipse of the arrow's tip (velocity covariance).
+            let tracks: Vec<(&detector::Cluster, detector::result::TrackState)> = clusters
+                .iter()
+                .filter_map(|c| c.track.filter(|t| t.confirmed).map(|t| (c, t)))
+                .collect();
+            let track_colour = |c: &detector::Cluster| {
+                if c.label == Label::Dynamic {
+                    colours::TRACK_MOVING
+                } else {
+                    colours::TRACK_STATIC
+                }
+            };
+            let arrow = |t: &detector::result::TrackState| {
+                let [vx, vy] = t.velocity;
+                [vx * TRACK_ARROW_S, vy * TRACK_ARROW_S]
+            };
+            let velocity = Arrows2D::from_vectors(tracks.iter().map(|(_, t)| {
+                let [x, y] = xf.vector(arrow(t));
+                [x as f32, y as f32]
+            }))
+            .with_origins(tracks.iter().map(|(c, _)| xf.point_f32(c.mean)))
+            .with_colors(tracks.iter().map(|(c, _)| track_colour(c)))
+            .with_labels(tracks.iter().map(|(_, t)| format!("#{}", t.id)))
+            .with_radii([0.05f32]);
+            let covariance = LineStrips2D::new(tracks.iter().map(|(c, t)| {
+                let [dx, dy] = arrow(t);
+                let scale = TRACK_ARROW_S * TRACK_ARROW_S;
+                let cov = t.velocity_covariance.map(|row| row.map(|v| v * scale));
+                shapes::ellipse(
+                    [c.mean[0] + dx, c.mean[1] + dy],
+                    cov,
+                    TRACK_SIGMAS,
+                    shapes::SEGMENTS,
+                    &xf,
+                )
+            }))
+            .with_colors(tracks.iter().map(|(c, _)| track_colour(c)))
+            .with_radii([0.02f32]);
+
             let paths = [
                 space.clusters.clone(),
                 space.previous.clone(),
                 space.associations.clone(),
                 space.dynamic.clone(),
                 space.occluded.clone(),
+                space.track_velocity.clone(),
+                space.track_covariance.clone(),
             ];
             let results = [
                 self.rec.log(paths[0].clone(), &cluster_layer),
@@ -704,6 +755,8 @@ impl Recorder {
                 self.rec.log(paths[2].clone(), &associations),
                 self.rec.log(paths[3].clone(), &boxes),
                 self.rec.log(paths[4].clone(), &occluded),
+                self.rec.log(paths[5].clone(), &velocity),
+                self.rec.log(paths[6].clone(), &covariance),
             ];
             for r in results {
                 self.note(r);
