@@ -37,7 +37,9 @@ pub struct ScoringConfig {
     /// Upper edges of the range bands, metres (the last band is open).
     pub range_bands: Vec<f64>,
     /// CLEAR MOT gate, metres: a ground-truth moving object and a track farther apart
-    /// than this cannot be matched ([`crate::mot`]).
+    /// than this cannot be matched ([`crate::mot`]). The default, 3 m, is above half a
+    /// car's length: a car seen end-on shows only its front or rear, whose points' mean
+    /// (the track's position) lies about 2.3 m from the car's centre.
     pub mot_gate: f64,
 }
 
@@ -47,7 +49,7 @@ impl Default for ScoringConfig {
             min_beams: 3,
             static_speed: 0.1,
             range_bands: vec![10.0, 20.0, 40.0],
-            mot_gate: 2.0,
+            mot_gate: 3.0,
         }
     }
 }

@@ -123,10 +123,10 @@ fn report_json_carries_the_runs_clear_mot_and_null_for_the_paper_preset() {
         out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(String::from_utf8_lossy(&o.stdout).contains("CLEAR MOT (gate 2 m): MOTA"));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("CLEAR MOT (gate 3 m): MOTA"));
     let rep: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
-    assert_eq!(rep["scoring"]["mot_gate"].as_f64(), Some(2.0));
+    assert_eq!(rep["scoring"]["mot_gate"].as_f64(), Some(3.0));
     // The same run in process: the report's figures are the accumulator's.
     let text = std::fs::read_to_string(&file).unwrap();
     let scenario = sim::scenario::parse(&text, "small-street.ron").unwrap();
