@@ -177,3 +177,30 @@ fn report_json_carries_the_runs_clear_mot_and_null_for_the_paper_preset() {
     assert!(rep.as_object().unwrap().contains_key("mot"));
     assert!(rep["mot"].is_null(), "{}", rep["mot"]);
 }
+
+#[test]
+fn eval_adds_up_the_runs_clear_mot_counts() {
+    let text = std::fs::read_to_string(common::data("small-street.ron")).unwrap();
+    let scenario = sim::scenario::parse(&text, "small-street.ron").unwrap();
+    let options = RunOptions::default();
+    let e = urbanscan::eval::eval(std::slice::from_ref(&scenario), Some(0..3), &options).unwrap();
+    let mut sum = urbanscan::mot::MotCounts::default();
+    for seed in 0..3 {
+        let mut o = options.clone();
+        o.sim.seed = Some(seed);
+        let outcome = run::run(&scenario, &o, &mut run::NoObserver).unwrap();
+        sum.add(&outcome.scorer.mot.as_ref().unwrap().counts);
+    }
+    assert!(sum.matches > 0, "{sum:?}");
+    let overall = e.overall.mot.as_ref().unwrap();
+    assert_eq!(overall.counts, sum);
+    assert_eq!(overall.mota, sum.mota());
+    assert_eq!(e.rows[0].report.mot.as_ref().unwrap().counts, sum);
+    // The paper preset has no tracks: no figures.
+    let paper = RunOptions {
+        detector: detector::DetectorConfig::paper(),
+        ..RunOptions::default()
+    };
+    let e = urbanscan::eval::eval(std::slice::from_ref(&scenario), Some(0..1), &paper).unwrap();
+    assert!(e.overall.mot.is_none());
+}
