@@ -125,6 +125,13 @@ impl DetectorConfig {
                     max_rotation: std::f64::consts::FRAC_PI_2,
                     jump_margin: 0.3,
                 },
+                exclude_moving: false,
+                exclude_min_speed: 2.0,
+                keyframe: KeyframeConfig {
+                    distance: 0.0,
+                    rotation: 5f64.to_radians(),
+                    max_scans: 25,
+                },
             },
             noise: NoiseConfig {
                 range_sigma: 0.01,
@@ -340,6 +347,75 @@ pub struct RegistrationConfig {
     /// global alignment and, when still implausible, reported as not converged). Default
     /// on; the paper preset has it off.
     pub failure: FailureConfig,
+    /// Moving-object rejection (off by default): the returns of the clusters a frame
+    /// labels dynamic (confirmed moving tracks, so only with tracking) whose speed over
+    /// ground is at least `exclude_min_speed` are left out of the scan when it becomes the
+    /// reference of the next registration. A vehicle driving ahead at the ego's speed
+    /// otherwise pulls the estimated motion towards its own along a street whose facades
+    /// leave the forward direction weakly constrained.
+    ///
+    /// Measured (`urbanscan run`, probabilistic AUC, off → on with `exclude_min_speed` 0):
+    /// `cyclists-overtaking` 0.889 → 0.974, `stop-and-go` 0.887 → 0.921, `head-on-cyclist`
+    /// 0.869 → 0.889, the default street 0.957 → 0.961 (FPR 3.4 → 1.8 %, registration p95
+    /// 0.046 → 0.009 m), `bus-passing` p95 0.238 → 0.014 m; but `pacing-walkers` 0.745 →
+    /// 0.472 and `fast-boulevard` 0.841 → 0.717, and the mean over the 15 scenarios falls
+    /// (0.913 → 0.897). Where registration is already biased, static objects appear to move
+    /// and leaving them out lets the bias feed itself; and it only acts once a track is
+    /// confirmed, while a vehicle that appears close ahead biases registration from its
+    /// second scan. Hence off; the paper preset has it off too.
+    pub exclude_moving: bool,
+    /// The smallest speed over ground of a dynamic track whose returns are left out of the
+    /// reference, m/s. Default 2 (faster than a walker): a biased registration makes
+    /// static objects appear to move at the bias (0.02 m per scan at 37.5 Hz is 0.75 m/s).
+    /// With 2 instead of 0, `pacing-walkers` keeps 0.735 but `stop-and-go` falls to 0.821.
+    pub exclude_min_speed: f64,
+    /// Which scan the next one is registered against.
+    pub keyframe: KeyframeConfig,
+}
+
+/// Scan-to-keyframe registration (off by default). Each scan is registered against a
+/// *keyframe*, an earlier scan kept until the sensor has moved `distance` or turned
+/// `rotation` from it, or for `max_scans` scans; the motion since the previous scan
+/// follows from the two estimates. Between consecutive scans of a slow sensor, objects
+/// moving with it (walkers pacing it) differ from the static world by less than the noise,
+/// so ICP settles between the two; against a keyframe a few decimetres back they are clear
+/// outliers. The keyframe's reference leaves out the returns of fast dynamic clusters
+/// ([`RegistrationConfig::exclude_moving`]).
+///
+/// A keyframe is kept only while the registrations against it converge and are not
+/// degenerate (a degenerate estimate against an ageing keyframe cannot recover).
+///
+/// Measured with `distance` 0.3 m and `max_scans` 6, with moving-object rejection
+/// (`exclude_min_speed` 2)
+/// (`urbanscan run`, probabilistic AUC, against consecutive registration without it):
+/// `pacing-walkers` 0.745 → 0.932 (the forward motion's bias −0.022 → −0.000 m per scan),
+/// `head-on-cyclist` 0.869 → 0.890, `cyclists-overtaking` 0.889 → 0.943, the default
+/// street 0.957 → 0.965; but `featureless-road` 0.851 → 0.545 and `fast-boulevard` 0.841
+/// → 0.689: in a corridor whose forward motion rests on a few features, a wrong estimate
+/// against a keyframe moves those features out of the correspondence gate as the keyframe
+/// ages, and the estimate stays wrong. Hence off by default (`distance` 0: every scan is
+/// the next one's reference, as in the paper).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct KeyframeConfig {
+    /// A new keyframe once the sensor is this far from the current one, metres; 0 makes
+    /// every scan the next one's reference (consecutive registration). Default 0.
+    pub distance: f64,
+    /// A new keyframe once the sensor has turned this much from it, radians. Default 5°.
+    pub rotation: f64,
+    /// A new keyframe after this many scans at most (bounds how much of the scene has
+    /// changed), at least 1. Default 6 (0.16 s at 37.5 Hz).
+    pub max_scans: u32,
+}
+
+impl Default for KeyframeConfig {
+    fn default() -> Self {
+        Self {
+            distance: 0.0,
+            rotation: 5f64.to_radians(),
+            max_scans: 6,
+        }
+    }
 }
 
 impl Default for RegistrationConfig {
@@ -362,6 +438,9 @@ impl Default for RegistrationConfig {
             degeneracy_relative_threshold: 0.0,
             global_alignment: GlobalAlignmentConfig::default(),
             failure: FailureConfig::default(),
+            exclude_moving: false,
+            exclude_min_speed: 2.0,
+            keyframe: KeyframeConfig::default(),
         }
     }
 }
@@ -1078,6 +1157,17 @@ impl DetectorConfig {
         )?;
         positive("registration.failure.max_rotation", failure.max_rotation)?;
         non_negative("registration.failure.jump_margin", failure.jump_margin)?;
+        let keyframe = &self.registration.keyframe;
+        non_negative("registration.keyframe.distance", keyframe.distance)?;
+        non_negative(
+            "registration.exclude_min_speed",
+            self.registration.exclude_min_speed,
+        )?;
+        non_negative("registration.keyframe.rotation", keyframe.rotation)?;
+        at_least_one(
+            "registration.keyframe.max_scans",
+            keyframe.max_scans as usize,
+        )?;
         non_negative("noise.range_sigma", self.noise.range_sigma)?;
         non_negative("noise.bearing_sigma", self.noise.bearing_sigma)?;
         positive("association.max_distance", self.association.max_distance)?;

@@ -18,7 +18,6 @@ use std::collections::VecDeque;
 use nalgebra::{Matrix2, Vector2};
 
 use crate::gaussian::Gaussian2;
-use crate::register::ReferenceScan;
 use crate::result::PointRef;
 use crate::scan::Pose2;
 
@@ -30,8 +29,6 @@ pub struct BufferedScan {
     pub points_in_sensor: Vec<Vector2<f64>>,
     /// Eq. 1 covariance of each return in this scan's sensor frame, m².
     pub covs_in_sensor: Vec<Matrix2<f64>>,
-    /// The scan prepared as the reference for registering the next scan.
-    pub reference: ReferenceScan,
     /// Odometry pose, when the scan carries one.
     pub odometry: Option<Pose2>,
 }

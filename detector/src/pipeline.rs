@@ -23,7 +23,7 @@
 //! `nis`, `displacement` and `p_occluded` are stored for every associated cluster, so the
 //! decision at any other threshold can be recomputed from one pass.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 use nalgebra::Vector2;
 
@@ -35,8 +35,8 @@ use crate::gaussian::{Gaussian2, mixture_moments, return_covariance};
 use crate::integrate::{BufferedScan, MergedPoints, ScanBuffer, WindowClusters, structure_size};
 use crate::occlude::pair_occlusion_probabilities;
 use crate::register::{ReferenceScan, register_with_prior};
-use crate::result::{Association, Cluster, Label, TrackState};
-use crate::scan::Pose2;
+use crate::result::{Association, Cluster, Label, Registration, TrackState};
+use crate::scan::{Pose2, ScanReturn};
 use crate::segment::{Breakpoint, adaptive_clusters, euclidean_clusters};
 use crate::track::{Observation, ScanVisibility, Tracker};
 use crate::{DetectorConfig, FrameResult, Scan};
@@ -55,6 +55,19 @@ pub struct Detector {
     /// Whether the last registration failed (with failure detection enabled): the next
     /// one then starts without a velocity prior (global alignment).
     lost: bool,
+    /// The scan the next one is registered against ([`crate::config::KeyframeConfig`]).
+    keyframe: Option<Keyframe>,
+}
+
+/// The registration reference: a recent scan prepared for matching, and where the previous
+/// scan is relative to it.
+struct Keyframe {
+    reference: ReferenceScan,
+    /// The previous scan's pose in the keyframe's sensor frame (identity when the previous
+    /// scan is the keyframe).
+    keyframe_from_previous: Pose2,
+    /// Scans registered against it so far.
+    scans: u32,
 }
 
 /// Running RMS of how far registration moved away from its initial guess (translation plus
@@ -106,6 +119,7 @@ impl Detector {
             world_from_sensor: Pose2::IDENTITY,
             free_space: FreeSpace::default(),
             lost: false,
+            keyframe: None,
         }
     }
 
@@ -132,6 +146,7 @@ impl Detector {
         self.tracker.reset();
         self.free_space.reset();
         self.lost = false;
+        self.keyframe = None;
     }
 
     /// Processes the next scan and returns the frame's result.
@@ -156,11 +171,12 @@ impl Detector {
             .collect();
         let odometry = scan.odometry.filter(Pose2::is_finite);
 
-        // Registration against the previous scan.
-        let (registration, previous_from_current) = match self.buffer.newest() {
-            None => (None, Pose2::IDENTITY),
-            Some(previous) => {
-                let mut guess = self.initial_guess(previous.odometry, odometry);
+        // Registration against the keyframe (the previous scan unless keyframes are
+        // enabled), expressed as the motion since the previous scan.
+        let previous_odometry = self.buffer.newest().map(|previous| previous.odometry);
+        let (registration, previous_from_current) = match (previous_odometry, &self.keyframe) {
+            (Some(previous_odometry), Some(keyframe)) => {
+                let mut guess = self.initial_guess(previous_odometry, odometry);
                 let mut spread = match config.registration.initial_guess {
                     InitialGuess::Identity => f64::INFINITY,
                     _ => self.prior_error.spread(),
@@ -171,18 +187,30 @@ impl Detector {
                     spread = f64::INFINITY;
                     if config.registration.initial_guess == InitialGuess::ConstantVelocity
                         || odometry.is_none()
-                        || previous.odometry.is_none()
+                        || previous_odometry.is_none()
                     {
                         guess = Pose2::IDENTITY;
                     }
                 }
+                // Composition rounds: the previous scan as the keyframe is the exact
+                // consecutive registration.
+                let keyframe_from_previous = (keyframe.keyframe_from_previous != Pose2::IDENTITY)
+                    .then_some(keyframe.keyframe_from_previous);
                 let registration = register_with_prior(
-                    &previous.reference,
+                    &keyframe.reference,
                     &points,
-                    guess,
+                    keyframe_from_previous.map_or(guess, |k| k.compose(&guess)),
                     spread,
                     &config.registration,
-                );
+                )
+                .map(|mut registration| {
+                    // keyframe_from_current → previous_from_current.
+                    if let Some(k) = keyframe_from_previous {
+                        registration.previous_from_current =
+                            k.inverse().compose(&registration.previous_from_current);
+                    }
+                    registration
+                });
                 let motion = registration.map_or(guess, |r| r.previous_from_current);
                 // Only guesses that predicted something count: the very first registration
                 // starts from nothing (identity) and says nothing about the prediction error.
@@ -199,17 +227,16 @@ impl Detector {
                 }
                 (registration, motion)
             }
+            _ => (None, Pose2::IDENTITY),
         };
         if frame > 0 {
             self.world_from_sensor = self.world_from_sensor.compose(&previous_from_current);
         }
-        let reference = ReferenceScan::new(&points, &config.registration);
         self.buffer.push(
             BufferedScan {
                 beams: returns.iter().map(|r| r.beam).collect(),
                 points_in_sensor: points.iter().map(|p| Vector2::new(p[0], p[1])).collect(),
                 covs_in_sensor: covs,
-                reference,
                 odometry,
             },
             previous_from_current,
@@ -282,13 +309,73 @@ impl Detector {
         if self.config.tracking.enabled {
             self.track(scan, &merged, &members, &mut clusters);
         }
-
+        self.advance_keyframe(
+            &returns,
+            &clusters,
+            registration.as_ref(),
+            previous_from_current,
+        );
         FrameResult {
             stamp: scan.stamp,
             registration,
             clusters,
             associations,
         }
+    }
+
+    /// Keeps the keyframe, or makes the current scan the next keyframe when the sensor
+    /// has moved or turned enough since it, after enough scans, or when registration
+    /// failed ([`crate::config::KeyframeConfig`]). A new keyframe leaves out the returns of
+    /// the clusters labelled dynamic when moving-object rejection is on.
+    fn advance_keyframe(
+        &mut self,
+        returns: &[ScanReturn],
+        clusters: &[Cluster],
+        registration: Option<&Registration>,
+        previous_from_current: Pose2,
+    ) {
+        let config = &self.config.registration;
+        let keyframes = &config.keyframe;
+        if let Some(keyframe) = self.keyframe.as_mut() {
+            let keyframe_from_current = keyframe
+                .keyframe_from_previous
+                .compose(&previous_from_current);
+            let keep = registration.is_some_and(|r| r.converged && !r.degenerate)
+                && keyframe.scans.saturating_add(1) < keyframes.max_scans
+                && keyframe_from_current.translation_norm() < keyframes.distance
+                && keyframe_from_current.theta.abs() < keyframes.rotation;
+            if keep {
+                keyframe.keyframe_from_previous = keyframe_from_current;
+                keyframe.scans = keyframe.scans.saturating_add(1);
+                return;
+            }
+        }
+        // Moving-object rejection: this scan's returns on clusters labelled dynamic do
+        // not serve as a reference.
+        let moving_beams: BTreeSet<u32> = if config.exclude_moving {
+            clusters
+                .iter()
+                .filter(|c| {
+                    c.label == Label::Dynamic
+                        && c.track.is_some_and(|t| {
+                            t.velocity[0].hypot(t.velocity[1]) >= config.exclude_min_speed
+                        })
+                })
+                .flat_map(|c| c.points.iter().filter(|p| p.age == 0).map(|p| p.beam))
+                .collect()
+        } else {
+            BTreeSet::new()
+        };
+        let reference_points: Vec<[f64; 2]> = returns
+            .iter()
+            .filter(|r| !moving_beams.contains(&r.beam))
+            .map(|r| r.point_in_sensor)
+            .collect();
+        self.keyframe = Some(Keyframe {
+            reference: ReferenceScan::new(&reference_points, config),
+            keyframe_from_previous: Pose2::IDENTITY,
+            scans: 0,
+        });
     }
 
     /// The tracking stage ([`crate::track`]): each cluster's points from the newest scan

@@ -366,3 +366,50 @@ fn the_default_detector_tracks_the_oncoming_box_as_moving_and_keeps_the_walls_st
         }
     }
 }
+
+#[test]
+fn registration_against_keyframes_gives_the_motion_since_the_previous_scan() {
+    // The street of `driving_sequence` at 0.05 m per scan (a keyframe lasts 6 scans).
+    let mut config = DetectorConfig::default();
+    config.registration.keyframe.distance = 0.3;
+    config.registration.keyframe.max_scans = 6;
+    config.registration.exclude_moving = true;
+    let mut detector = Detector::new(config);
+    let mut world_from_sensor = Pose2::IDENTITY;
+    for k in 0..40 {
+        let pose = Pose2::new(0.05 * k as f64, 0.02 * k as f64, 0.002 * k as f64);
+        let scan = cast_scan(
+            pose,
+            &world_with_box([20.0, 1.5]),
+            361,
+            80.0,
+            0.027 * k as f64,
+        );
+        let result = detector.process(&scan);
+        if k == 0 {
+            continue;
+        }
+        let previous = Pose2::new(
+            0.05 * (k - 1) as f64,
+            0.02 * (k - 1) as f64,
+            0.002 * (k - 1) as f64,
+        );
+        let truth = Pose2::relative(&previous, &pose);
+        let estimate = result.registration.unwrap().previous_from_current;
+        assert!(
+            (estimate.x - truth.x).abs() < 0.01 && (estimate.y - truth.y).abs() < 0.01,
+            "scan {k}: {estimate:?} against {truth:?}"
+        );
+        assert!((estimate.theta - truth.theta).abs() < 0.001, "scan {k}");
+        world_from_sensor = world_from_sensor.compose(&estimate);
+    }
+    // The chain ends where the sensor is.
+    assert!(
+        (world_from_sensor.x - 0.05 * 39.0).abs() < 0.05,
+        "{world_from_sensor:?}"
+    );
+    assert!(
+        (world_from_sensor.y - 0.02 * 39.0).abs() < 0.05,
+        "{world_from_sensor:?}"
+    );
+}
