@@ -7,7 +7,8 @@
 //! ([`crate::score::Status::Moving`]) at their `sensor_from_object` position (the object's
 //! centre in the scan's sensor frame at its first beam). **Hypotheses** are the detector's
 //! confirmed tracks whose cluster is labelled dynamic, one per track id and frame, at the
-//! mean of that cluster (the track's observation in the same sensor frame). The distance
+//! mean of that cluster (the track's observation in the same sensor frame), except the
+//! clusters that represent a *don't care* object (see [`hypotheses`]). The distance
 //! of a pair is the Euclidean distance of the two positions, metres; pairs farther apart
 //! than the gate ([`crate::score::ScoringConfig::mot_gate`]) cannot be matched.
 //!
@@ -89,12 +90,18 @@ impl MotFrame {
 }
 
 /// The hypotheses of a detector frame: each confirmed track whose cluster is labelled
-/// dynamic, with the cluster's mean (the current scan's sensor frame, metres).
-pub fn hypotheses(result: &FrameResult) -> Vec<(u64, [f64; 2])> {
+/// dynamic, with the cluster's mean (the current scan's sensor frame, metres), except the
+/// clusters for which `ignored(index)` holds (the scorer ignores those that represent a
+/// *don't care* object: a moving agent hit by too few beams of this scan to count as an
+/// object, whose track rightly continues: counting it as a false positive would punish a
+/// correct track, as an ignore region does in the MOT benchmarks).
+pub fn hypotheses(result: &FrameResult, ignored: impl Fn(usize) -> bool) -> Vec<(u64, [f64; 2])> {
     result
         .clusters
         .iter()
-        .filter(|c| c.label == Label::Dynamic)
+        .enumerate()
+        .filter(|&(index, c)| c.label == Label::Dynamic && !ignored(index))
+        .map(|(_, c)| c)
         .filter_map(|c| {
             let track = c.track?;
             track.confirmed.then_some((track.id, c.mean))

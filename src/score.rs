@@ -435,7 +435,12 @@ impl Scorer {
         let mot = self.mot.as_mut().map(|acc| {
             let objects: Vec<(u32, [f64; 2])> =
                 moving.iter().map(|(i, f)| (*i, f.position)).collect();
-            let input = MotFrame::new(&objects, &mot::hypotheses(result), self.config.mot_gate);
+            let hypotheses = mot::hypotheses(result, |index| {
+                identities
+                    .get(index)
+                    .is_some_and(|identity| identity.status == Status::DontCare)
+            });
+            let input = MotFrame::new(&objects, &hypotheses, self.config.mot_gate);
             acc.update(&input);
             input
         });

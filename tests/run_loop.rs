@@ -75,14 +75,36 @@ fn roc_from_one_pass_equals_rerunning_at_a_threshold_with(preset: &str) {
         assert_eq!(c.tp + c.fn_, p);
         assert_eq!(c.fp + c.tn, n);
     }
-    // Deterministic.
+    // Deterministic, with occlusion evaluated on every pair: any threshold.
+    let mut every_pair = base.clone();
+    every_pair.detector.occlusion.all_pairs = true;
+    let one_pass_every_pair = run::run(&scenario, &every_pair, &mut NoObserver).unwrap();
+    deterministic_roc_equals_rerunning_at(&scenario, &every_pair, &one_pass_every_pair, 0.15);
+    // With occlusion only on the pairs a gate calls dynamic (the default), thresholds above
+    // the working point still agree (every pair above them is evaluated); below it they
+    // need not (see docs/scoring.md).
+    if !base.detector.occlusion.all_pairs {
+        let working = base.detector.deterministic.threshold;
+        let grid = one_pass.scorer.deterministic.roc.thresholds().to_vec();
+        let above = grid.iter().copied().find(|&g| g > working).unwrap();
+        deterministic_roc_equals_rerunning_at(&scenario, &base, &one_pass, above);
+    }
+}
+
+/// The deterministic ROC-with-occlusion point of `one_pass` at grid threshold `t` equals
+/// the working point of a run at `t`.
+fn deterministic_roc_equals_rerunning_at(
+    scenario: &sim::Scenario,
+    base: &RunOptions,
+    one_pass: &run::RunOutcome,
+    t: f64,
+) {
     let grid = one_pass.scorer.deterministic.roc.thresholds().to_vec();
-    let t = 0.15;
     let j = grid.iter().position(|g| *g == t).unwrap();
     let (tp, fp) = one_pass.scorer.deterministic.roc_occlusion.counts_above(j);
     let mut opts = base.clone();
     opts.detector.deterministic.threshold = t;
-    let rerun = run::run(&scenario, &opts, &mut NoObserver).unwrap();
+    let rerun = run::run(scenario, &opts, &mut NoObserver).unwrap();
     let c = rerun.scorer.deterministic.tally.overall;
     assert_eq!((c.tp, c.fp), (tp, fp), "distance threshold {t}");
 }
