@@ -130,8 +130,9 @@ impl DetectorConfig {
                 keyframe: KeyframeConfig {
                     distance: 0.0,
                     rotation: 5f64.to_radians(),
-                    max_scans: 25,
+                    max_scans: 6,
                 },
+                deskew: false,
             },
             noise: NoiseConfig {
                 range_sigma: 0.01,
@@ -371,6 +372,16 @@ pub struct RegistrationConfig {
     pub exclude_min_speed: f64,
     /// Which scan the next one is registered against.
     pub keyframe: KeyframeConfig,
+    /// Per-beam de-skewing: each return is moved from the sensor pose at its beam's time to
+    /// the pose at the scan's first beam, with the initial guess of the registration
+    /// (constant velocity or odometry) spread evenly over the scan period (the LMS200
+    /// sweeps 180° in 6.7 ms, 0.19 m at 100 km/h). Needs the scan's `time_increment`.
+    /// Off by default: measured on the 15 scenarios (`urbanscan run`, probabilistic AUC)
+    /// it changes little (featureless-road 0.851 → 0.865, head-on-cyclist 0.869 → 0.888,
+    /// fast-boulevard 0.841 → 0.814) but `bus-passing` falls from 0.986 to 0.913 (FPR 2 →
+    /// 20 %: the free-space and visibility tests still cast the raw rays); the speed sweep's
+    /// cells flip between good and bad registration either way. The paper preset: off.
+    pub deskew: bool,
 }
 
 /// Scan-to-keyframe registration (off by default). Each scan is registered against a
@@ -441,6 +452,7 @@ impl Default for RegistrationConfig {
             exclude_moving: false,
             exclude_min_speed: 2.0,
             keyframe: KeyframeConfig::default(),
+            deskew: false,
         }
     }
 }

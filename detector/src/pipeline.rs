@@ -57,6 +57,34 @@ pub struct Detector {
     lost: bool,
     /// The scan the next one is registered against ([`crate::config::KeyframeConfig`]).
     keyframe: Option<Keyframe>,
+    /// The previous scan's stamp (for de-skewing), seconds.
+    last_stamp: Option<f64>,
+}
+
+/// Per-beam de-skewing: a scanner sweeps its beams one after the other while it moves, so
+/// each return is expressed in the sensor frame at its own beam's time. Returns are moved
+/// into the frame of the scan's first beam (its stamp), assuming the motion `motion`
+/// (`previous_from_current` over `period` seconds) spread evenly over time: beam i, taken
+/// `i·time_increment` after the first, sits at the fraction `f = i·time_increment / period`
+/// of that motion, `first_from_beam = (f·x, f·y, f·θ)`. Nothing changes without a positive,
+/// finite period and time increment.
+fn deskew(returns: &mut [ScanReturn], scan: &Scan, period: f64, motion: &Pose2) {
+    let increment = scan.time_increment;
+    if !(period.is_finite() && period > 0.0 && increment.is_finite() && increment > 0.0)
+        || !motion.is_finite()
+        || *motion == Pose2::IDENTITY
+    {
+        return;
+    }
+    for r in returns {
+        let fraction = f64::from(r.beam) * increment / period;
+        let first_from_beam = Pose2::new(
+            fraction * motion.x,
+            fraction * motion.y,
+            fraction * motion.theta,
+        );
+        r.point_in_sensor = first_from_beam.transform_point(r.point_in_sensor);
+    }
 }
 
 /// The registration reference: a recent scan prepared for matching, and where the previous
@@ -120,6 +148,7 @@ impl Detector {
             free_space: FreeSpace::default(),
             lost: false,
             keyframe: None,
+            last_stamp: None,
         }
     }
 
@@ -147,6 +176,7 @@ impl Detector {
         self.free_space.reset();
         self.lost = false;
         self.keyframe = None;
+        self.last_stamp = None;
     }
 
     /// Processes the next scan and returns the frame's result.
@@ -156,7 +186,16 @@ impl Detector {
         self.frame = self.frame.wrapping_add(1);
 
         // Valid returns and their eq. 1 covariances, in this scan's sensor frame.
-        let returns = scan.returns();
+        let mut returns = scan.returns();
+        let odometry = scan.odometry.filter(Pose2::is_finite);
+        let previous_stamp = self.last_stamp.replace(scan.stamp);
+        if config.registration.deskew
+            && !self.lost
+            && let (Some(previous), Some(previous_stamp)) = (self.buffer.newest(), previous_stamp)
+        {
+            let motion = self.initial_guess(previous.odometry, odometry);
+            deskew(&mut returns, scan, scan.stamp - previous_stamp, &motion);
+        }
         let points: Vec<[f64; 2]> = returns.iter().map(|r| r.point_in_sensor).collect();
         let covs = returns
             .iter()
@@ -169,7 +208,6 @@ impl Detector {
                 )
             })
             .collect();
-        let odometry = scan.odometry.filter(Pose2::is_finite);
 
         // Registration against the keyframe (the previous scan unless keyframes are
         // enabled), expressed as the motion since the previous scan.
@@ -650,4 +688,57 @@ fn rotate_covariance(a_from_b: &Pose2, c: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
         [rotated[(0, 0)], rotated[(0, 1)]],
         [rotated[(1, 0)], rotated[(1, 1)]],
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn deskewing_puts_a_swept_wall_back_on_its_line() {
+        // The sensor drives at 30 m/s towards a wall at x = 10 m (in the frame of the first
+        // beam) while its 121 beams sweep ±60° at 20 µs per beam: beam i is taken from
+        // x = v·τ_i and sees the wall at range (10 − v·τ_i) / cos(bearing).
+        let (speed, period, increment) = (30.0, 1.0 / 37.5, 2e-5);
+        let beams = 121u32;
+        let angle_min = -60f64.to_radians();
+        let angle_increment = 120f64.to_radians() / f64::from(beams - 1);
+        let ranges: Vec<f32> = (0..beams)
+            .map(|i| {
+                let bearing = angle_min + f64::from(i) * angle_increment;
+                let x = speed * f64::from(i) * increment;
+                ((10.0 - x) / bearing.cos()) as f32
+            })
+            .collect();
+        let scan = Scan {
+            stamp: 1.0,
+            angle_min,
+            angle_increment,
+            time_increment: increment,
+            range_min: 0.0,
+            range_max: 80.0,
+            ranges,
+            odometry: None,
+        };
+        let mut returns = scan.returns();
+        let raw_spread = returns
+            .iter()
+            .map(|r| (r.point_in_sensor[0] - 10.0).abs())
+            .fold(0.0, f64::max);
+        assert!(raw_spread > 0.06, "{raw_spread}");
+        deskew(
+            &mut returns,
+            &scan,
+            period,
+            &Pose2::new(speed * period, 0.0, 0.0),
+        );
+        for r in &returns {
+            // The f32 ranges round to ~1 µm at 10 m.
+            assert!((r.point_in_sensor[0] - 10.0).abs() < 1e-5, "{r:?}");
+        }
+        // No period, no change.
+        let mut unchanged = scan.returns();
+        deskew(&mut unchanged, &scan, 0.0, &Pose2::new(1.0, 0.0, 0.0));
+        assert_eq!(unchanged, scan.returns());
+    }
 }
