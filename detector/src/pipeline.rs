@@ -70,10 +70,12 @@ pub struct Detector {
 /// finite period and time increment.
 fn deskew(returns: &mut [ScanReturn], scan: &Scan, period: f64, motion: &Pose2) {
     let increment = scan.time_increment;
-    if !(period.is_finite() && period > 0.0 && increment.is_finite() && increment > 0.0)
-        || !motion.is_finite()
-        || *motion == Pose2::IDENTITY
-    {
+    let usable = period.is_finite()
+        && period > 0.0
+        && increment.is_finite()
+        && increment > 0.0
+        && motion.is_finite();
+    if !usable || *motion == Pose2::IDENTITY {
         return;
     }
     for r in returns {
