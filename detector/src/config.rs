@@ -172,7 +172,7 @@ impl DetectorConfig {
                 confirmation_window: 5,
                 deletion_time: 0.5,
                 occlusion_hold_time: 2.0,
-                motion_certainty: 0.999,
+                motion_certainty: 0.99,
                 min_measurement_sigma: 0.05,
                 measurement_inflation: 1.0,
                 min_birth_points: 3,
@@ -200,7 +200,7 @@ impl DetectorConfig {
                 enabled: false,
                 baselines: vec![4, 12, 24],
                 margin: 0.2,
-                margin_per_metre: 0.01,
+                margin_per_metre: 0.02,
                 evidence_rate: 0.3,
                 min_evidence: 0.2,
             },
@@ -766,7 +766,14 @@ pub struct FreeSpaceConfig {
     /// A ray crossed a point when it returned beyond it by more than this plus
     /// `margin_per_metre` times the point's range, metres (default 0.2).
     pub margin: f64,
-    /// Growth of the margin with range, metres per metre (default 0.01).
+    /// Growth of the margin with range, metres per metre (default 0.02). It covers the
+    /// registration chain's rotation error and the bearing quantisation of the test (the
+    /// nearest beam is up to half an increment off the point's bearing, and at grazing
+    /// incidence on a facade that is metres of range). Measured on the 15 shipped
+    /// scenarios (`urbanscan run`): 0.01 → 0.02 lowers the FPR everywhere (head-on-cyclist
+    /// 13.8 → 6.0 %, pacing-walkers 19.4 → 13.0 %, intersection 3.2 → 0.7 %: far facade
+    /// fragments in narrow streets), the mean probabilistic AUC 0.913 → 0.920 and the
+    /// lowest 0.745 → 0.806; 0.03 lowers the mean again (0.914; fast-boulevard 0.83 → 0.71).
     pub margin_per_metre: f64,
     /// Rate of the running mean of a track's violation fractions, in (0, 1] (default 0.3).
     pub evidence_rate: f64,
@@ -781,7 +788,7 @@ impl Default for FreeSpaceConfig {
             enabled: true,
             baselines: vec![4, 12, 24],
             margin: 0.2,
-            margin_per_metre: 0.01,
+            margin_per_metre: 0.02,
             evidence_rate: 0.3,
             min_evidence: 0.2,
         }
@@ -829,7 +836,10 @@ pub struct TrackingConfig {
     /// observation, seconds (default 2).
     pub occlusion_hold_time: f64,
     /// Motion test: a confirmed track is moving when `vᵀ P_v⁻¹ v` exceeds the χ²₂
-    /// quantile of this certainty (default 0.999: 13.8).
+    /// quantile of this certainty (default 0.99: 9.21). The working point only: the ROC
+    /// sweeps every threshold. With the free-space margin at 0.02 m/m, 0.99 instead of
+    /// 0.999 gains 1–15 points of TPR (pacing-walkers 20 → 35 %, crowded-plaza 71 → 75 %,
+    /// the default street 91.0 → 91.3 %) for at most 2 points of FPR.
     pub motion_certainty: f64,
     /// Floor of the measurement standard deviation, added (squared) to every measurement
     /// covariance, metres (default 0.05: consecutive cluster shapes differ by more than
@@ -864,7 +874,7 @@ impl Default for TrackingConfig {
             confirmation_window: 5,
             deletion_time: 0.5,
             occlusion_hold_time: 2.0,
-            motion_certainty: 0.999,
+            motion_certainty: 0.99,
             min_measurement_sigma: 0.05,
             measurement_inflation: 1.0,
             min_birth_points: 3,

@@ -794,7 +794,8 @@ fn tracking_config_defaults_presets_and_validation() {
     ] {
         assert!(DetectorConfig::from_ron_str(bad, "t.ron").is_err(), "{bad}");
     }
-    assert!((TrackingConfig::default().motion_threshold() - 13.8155).abs() < 1e-3);
+    // χ²₂ quantile of 0.99: −2 ln 0.01.
+    assert!((TrackingConfig::default().motion_threshold() - 9.2103).abs() < 1e-3);
 }
 
 #[test]
