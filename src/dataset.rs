@@ -16,7 +16,6 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -33,6 +32,7 @@ use crate::output::OutputError;
 use crate::output::manifest::{FORMAT_VERSION, sha256_file, sha256_hex};
 use crate::output::mcap::McapWriter;
 use crate::output::parquet::DatasetWriter;
+use crate::output::shared::{self, PARTIAL, SharedDir as Dir, is_tagged_partial, list_dir};
 use crate::simulate::class_map;
 
 /// Version of the dataset layout and manifests (bumped on any change).
@@ -442,17 +442,9 @@ fn parse_pair<T: std::str::FromStr>(
     Ok((a, b))
 }
 
-/// Reads `I/N` (whole numbers, `I < N`).
+/// Reads `I/N` (whole numbers, `I < N`): [`shared::parse_shard`].
 pub fn parse_shard(text: &str) -> Result<(usize, usize), DatasetError> {
-    let bad = |reason: &str| DatasetError::invalid("--shard", text, reason.to_owned());
-    let (i, n) = parse_pair("--shard", text, "/", ("I/N, such as 0/4", "I", "N"))?;
-    if n == 0 {
-        return Err(bad("N must be at least 1"));
-    }
-    if i >= n {
-        return Err(bad("needs I < N (shards are numbered from 0)"));
-    }
-    Ok((i, n))
+    shared::parse_shard(text).map_err(|reason| DatasetError::invalid("--shard", text, reason))
 }
 
 /// Reads a comma-separated list of formats: `parquet`, `mcap` (at least one).
@@ -802,7 +794,6 @@ pub fn scenario_manifest_name(index: usize) -> String {
     format!("scenario-{}.json", tag(index))
 }
 
-const PARTIAL: &str = ".partial";
 const TOP_LEVEL: [&str; 3] = ["manifest.json", "README.md", "timing.json"];
 
 /// The scenario index a dataset file name belongs to (partial or not), if any.
@@ -828,86 +819,7 @@ fn scenario_of(name: &str) -> Option<usize> {
 
 /// A top-level temporary: `manifest.json.<tag>.partial` and the like.
 fn is_top_level_partial(name: &str) -> bool {
-    name.strip_suffix(PARTIAL).is_some_and(|stem| {
-        TOP_LEVEL.iter().any(|t| {
-            stem.strip_prefix(t)
-                .is_some_and(|rest| rest.starts_with('.'))
-        })
-    })
-}
-
-fn list_dir(dir: &Path) -> Result<Vec<String>, OutputError> {
-    let mut names = Vec::new();
-    for entry in std::fs::read_dir(dir).map_err(|e| OutputError::io(dir, e))? {
-        let entry = entry.map_err(|e| OutputError::io(dir, e))?;
-        if let Ok(name) = entry.file_name().into_string() {
-            names.push(name);
-        }
-    }
-    names.sort();
-    Ok(names)
-}
-
-// ---------------------------------------------------------------------------------------
-// Crash-safe writing.
-
-/// The dataset directory and the files renamed into it by this process.
-struct Dir {
-    path: PathBuf,
-    abort_after: Option<usize>,
-    renamed: AtomicUsize,
-}
-
-impl Dir {
-    fn file(&self, name: &str) -> PathBuf {
-        self.path.join(name)
-    }
-
-    fn partial(&self, name: &str) -> PathBuf {
-        self.path.join(format!("{name}{PARTIAL}"))
-    }
-
-    /// Makes renames and removals in the directory durable (`fsync` of the directory; a
-    /// no-op where directories cannot be synced).
-    fn sync_dir(&self) -> Result<(), OutputError> {
-        #[cfg(unix)]
-        {
-            let d = std::fs::File::open(&self.path).map_err(|e| OutputError::io(&self.path, e))?;
-            d.sync_all().map_err(|e| OutputError::io(&self.path, e))?;
-        }
-        Ok(())
-    }
-
-    /// Renames a complete, synced temporary into place; the abort hook counts here.
-    fn commit(&self, temporary: &Path, name: &str) -> Result<(), OutputError> {
-        let target = self.file(name);
-        std::fs::rename(temporary, &target).map_err(|e| OutputError::io(&target, e))?;
-        self.sync_dir()?;
-        let n = self.renamed.fetch_add(1, Ordering::SeqCst) + 1;
-        if self.abort_after.is_some_and(|limit| n >= limit) {
-            std::process::abort();
-        }
-        Ok(())
-    }
-
-    /// Writes `bytes` to `temporary`, syncs it and renames it to `name`.
-    fn write_file(&self, temporary: &Path, name: &str, bytes: &[u8]) -> Result<(), OutputError> {
-        let mut f = std::fs::File::create(temporary).map_err(|e| OutputError::io(temporary, e))?;
-        f.write_all(bytes)
-            .and_then(|()| f.sync_all())
-            .map_err(|e| OutputError::io(temporary, e))?;
-        drop(f);
-        self.commit(temporary, name)
-    }
-
-    fn remove(&self, name: &str) -> Result<(), OutputError> {
-        let path = self.file(name);
-        match std::fs::remove_file(&path) {
-            Ok(()) => Ok(()),
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-            Err(e) => Err(OutputError::io(&path, e)),
-        }
-    }
+    is_tagged_partial(name, &TOP_LEVEL)
 }
 
 fn json_bytes<T: Serialize>(path: &Path, value: &T) -> Result<Vec<u8>, OutputError> {
@@ -1257,13 +1169,12 @@ pub fn build_dataset(
     let start = Instant::now();
     options.validate()?;
     let out = &options.out;
-    let dir = Dir {
-        path: out.clone(),
-        abort_after: std::env::var(ABORT_AFTER_FILES_ENV)
+    let dir = Dir::new(
+        out.clone(),
+        std::env::var(ABORT_AFTER_FILES_ENV)
             .ok()
             .and_then(|v| v.trim().parse().ok()),
-        renamed: AtomicUsize::new(0),
-    };
+    );
 
     let total = scenario_count(&options.source);
     let mine: Vec<usize> = (0..total).filter(|&i| owned(options, i)).collect();
@@ -1339,7 +1250,7 @@ pub fn build_dataset(
         wall_s,
     };
     let timing = serde_json::json!({
-        "shard": options.shard.map(|(i, n)| format!("{i}/{n}")),
+        "shard": shared::shard_text(options.shard),
         "threads": rayon::current_num_threads(),
         "scenarios_built": built,
         "scenarios_kept": skipped,
@@ -1347,56 +1258,22 @@ pub fn build_dataset(
         "wall_s": wall_s,
         "scans_per_s": if wall_s > 0.0 { frames_built as f64 / wall_s } else { 0.0 },
     });
-    let temporary = dir.file(&format!("timing.json.{}{PARTIAL}", process_tag()));
+    let temporary = dir.own_partial("timing.json");
     dir.write_file(&temporary, "timing.json", &json_bytes(&temporary, &timing)?)?;
     Ok(summary)
 }
 
-/// A name for this process's top-level temporaries that concurrent shard jobs do not
-/// share: the process id alone is not enough (every container of a Kubernetes job may be
-/// process 1), so the host name and the start time in nanoseconds go with it.
-fn process_tag() -> String {
-    static TAG: std::sync::OnceLock<String> = std::sync::OnceLock::new();
-    TAG.get_or_init(|| {
-        let nanos = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_nanos());
-        let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
-            .ok()
-            .or_else(|| std::env::var("HOSTNAME").ok())
-            .unwrap_or_default();
-        let host: String = host
-            .trim()
-            .chars()
-            .filter(char::is_ascii_alphanumeric)
-            .take(32)
-            .collect();
-        format!("{}-{host}-{nanos}", std::process::id())
-    })
-    .clone()
-}
-
 /// Creates the directory, or checks that an existing one is empty or holds a dataset.
 fn prepare_dir(out: &Path) -> Result<(), DatasetError> {
-    if out.exists() {
-        if !out.is_dir() {
-            return Err(DatasetError::NotADataset {
-                path: out.display().to_string(),
-            });
-        }
-        let names = list_dir(out)?;
-        let ours = names.is_empty()
-            || names.iter().any(|n| {
-                n == "manifest.json" || scenario_of(n).is_some() || is_top_level_partial(n)
-            });
-        if !ours {
-            return Err(DatasetError::NotADataset {
-                path: out.display().to_string(),
-            });
-        }
+    let ours = shared::prepare_dir(out, &|n| {
+        n == "manifest.json" || scenario_of(n).is_some() || is_top_level_partial(n)
+    })?;
+    if ours {
         Ok(())
     } else {
-        std::fs::create_dir_all(out).map_err(|e| OutputError::io(out, e).into())
+        Err(DatasetError::NotADataset {
+            path: out.display().to_string(),
+        })
     }
 }
 
@@ -1412,23 +1289,17 @@ fn write_top_level(
     let specs: Vec<ScenarioSpec> = (0..total)
         .map(|i| plan(options, i, false).map(|p| p.spec))
         .collect::<Result<_, _>>()?;
-    let own_tag = format!(".{}{PARTIAL}", process_tag());
-    let mut attempts = 0;
-    loop {
-        attempts += 1;
-        let names = list_dir(&dir.path)?;
-        // Leftover temporaries of top-level files (of killed runs; a concurrent job whose
-        // temporary goes retries its rename).
-        for name in names.iter().filter(|n| is_top_level_partial(n)) {
-            if !name.ends_with(&own_tag) {
-                dir.remove(name)?;
-            }
-        }
-        let present: Vec<String> = names
-            .iter()
+    let scenario_manifests = || -> Result<Vec<String>, DatasetError> {
+        Ok(dir
+            .list()?
+            .into_iter()
             .filter(|n| n.starts_with("scenario-") && n.ends_with(".json"))
-            .cloned()
-            .collect();
+            .collect())
+    };
+    shared::until_stable(scenario_manifests, |present| {
+        // Leftover temporaries of top-level files (of killed runs; a concurrent job whose
+        // temporary goes writes it again).
+        dir.remove_leftovers(&dir.list()?, &TOP_LEVEL)?;
         let mut manifests = Vec::new();
         for i in 0..total {
             let name = scenario_manifest_name(i);
@@ -1451,36 +1322,13 @@ fn write_top_level(
         }
         let manifest = dataset_manifest(options, total, &manifests);
         let card = dataset_card(options, &manifest);
-        for (name, bytes) in [
-            ("README.md", card.into_bytes()),
-            (
-                "manifest.json",
-                json_bytes(Path::new("manifest.json"), &manifest)?,
-            ),
-        ] {
-            let temporary = dir.file(&format!("{name}{own_tag}"));
-            // A concurrent job may remove our temporary as a leftover: write it again.
-            let mut tries = 0;
-            loop {
-                tries += 1;
-                match dir.write_file(&temporary, name, &bytes) {
-                    Err(OutputError::Io { source, .. })
-                        if source.kind() == std::io::ErrorKind::NotFound && tries < 5 => {}
-                    other => {
-                        other?;
-                        break;
-                    }
-                }
-            }
-        }
-        let after: Vec<String> = list_dir(&dir.path)?
-            .into_iter()
-            .filter(|n| n.starts_with("scenario-") && n.ends_with(".json"))
-            .collect();
-        if after == present || attempts >= 10 {
-            return Ok(manifest);
-        }
-    }
+        dir.write_shared("README.md", card.as_bytes())?;
+        dir.write_shared(
+            "manifest.json",
+            &json_bytes(Path::new("manifest.json"), &manifest)?,
+        )?;
+        Ok(manifest)
+    })
 }
 
 fn dataset_manifest(
@@ -1795,12 +1643,12 @@ mod tests {
         assert_eq!(scenario_of("manifest.json"), None);
         assert_eq!(scenario_of("scans-x-1.parquet"), None);
         assert!(is_top_level_partial("manifest.json.123.partial"));
-        let own = format!("manifest.json.{}{PARTIAL}", process_tag());
+        let own = format!("manifest.json.{}{PARTIAL}", shared::process_tag());
         assert!(
             is_top_level_partial(&own) && scenario_of(&own).is_none(),
             "{own}"
         );
-        assert_eq!(process_tag(), process_tag());
+        assert_eq!(shared::process_tag(), shared::process_tag());
         assert!(!is_top_level_partial("scenario-00001.json.partial"));
     }
 

@@ -1,10 +1,12 @@
-//! Output files: all-or-nothing output directories, the Parquet datasets of
+//! Output files: all-or-nothing output directories, directories shared by concurrent
+//! jobs ([`shared`]), the Parquet datasets of
 //! `urbanscan simulate`, manifests and checksums. Schemas are documented in `docs/outputs.md`.
 
 pub mod manifest;
 pub mod mcap;
 pub mod parquet;
 pub mod ros2;
+pub mod shared;
 pub mod staging;
 
 pub use staging::StagingDir;
