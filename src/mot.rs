@@ -179,10 +179,13 @@ struct ObjectState {
 }
 
 /// Accumulates CLEAR MOT counts frame by frame (see the module documentation).
-#[derive(Clone, Debug, Default)]
+/// Serialised as its counts (the matching state is per run; [`crate::score::Scorer::merge`]
+/// adds counts only).
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct MotAccumulator {
     /// The counts so far.
     pub counts: MotCounts,
+    #[serde(skip)]
     objects: BTreeMap<u32, ObjectState>,
 }
 

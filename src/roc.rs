@@ -5,11 +5,11 @@
 //! a cluster is called dynamic at threshold `t` when its score is strictly greater than `t`,
 //! exactly as the detector's gates decide (`NIS > M_d`, `displacement > d`).
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Counts of positives (ground-truth moving objects, by their best score) and negatives
 /// (static clusters, by their score) above each threshold of a grid.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RocAccumulator {
     thresholds: Vec<f64>,
     /// `positive_bins[i]`: positives whose score exceeds exactly the first `i` thresholds.

@@ -6,7 +6,7 @@ use std::sync::mpsc::sync_channel;
 use std::time::{Duration, Instant};
 
 use detector::{Detector, DetectorConfig, FrameResult};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use sim::{Frame, Scenario, SimOptions, Simulator};
 
 use crate::convert;
@@ -55,7 +55,7 @@ pub struct RegistrationError {
 }
 
 /// Registration quality over a run.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RegistrationStats {
     /// Translation errors, metres.
     pub translation: Histogram,
@@ -118,7 +118,7 @@ impl RegistrationStats {
 }
 
 /// Throughput of a run.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Timing {
     /// Scans simulated per second of simulator thread time.
     pub sim_scans_per_s: f64,
@@ -128,8 +128,9 @@ pub struct Timing {
     pub wall_s: f64,
 }
 
-/// Everything a run measured.
-#[derive(Clone, Debug)]
+/// Everything a run measured; stored by `urbanscan eval` as the record of one scenario
+/// and seed, merged later ([`crate::eval::merge_outcomes`]).
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct RunOutcome {
     /// Scenario name.
     pub scenario: String,

@@ -186,7 +186,7 @@ impl Default for Identity {
 }
 
 /// Confusion counts broken down overall, per class and per range band.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Tally {
     /// All objects and clusters.
     pub overall: Counts,
@@ -226,7 +226,7 @@ impl Tally {
 }
 
 /// Everything accumulated for one scheme.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SchemeScore {
     /// Counts at the detector's working point (its labels, occlusion checking as configured).
     pub tally: Tally,
@@ -269,14 +269,17 @@ struct BeamLabels {
 /// How many past scans' labels are kept (bounds the buffer ages that can be scored).
 pub const LABEL_HISTORY: usize = 32;
 
-/// Accumulates the scores of a run, frame by frame, in bounded memory.
-#[derive(Clone, Debug)]
+/// Accumulates the scores of a run, frame by frame, in bounded memory. Serialised without
+/// the per-run state between frames (the labels of past scans), as a finished run's
+/// scores to merge with others ([`Scorer::merge`]).
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Scorer {
     config: ScoringConfig,
     occlusion_threshold: Option<f64>,
     /// Whether the probabilistic labels are demoted by occlusion (the paper's gate); the
     /// tracker's decisions are not.
     probabilistic_occlusion: bool,
+    #[serde(skip)]
     history: VecDeque<BeamLabels>,
     /// Probabilistic scheme.
     pub probabilistic: SchemeScore,

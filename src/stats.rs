@@ -1,10 +1,12 @@
 //! Streaming statistics whose memory does not grow with the length of a run.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// A fixed-bin histogram over `[0, hi)` (values at or above `hi` go to an overflow bin),
-/// for medians and percentiles of errors.
-#[derive(Clone, Debug, PartialEq)]
+/// for medians and percentiles of errors. Serialised sparsely (the bins that hold a value),
+/// so that a run's statistics can be stored and merged later (`urbanscan eval --shard`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(into = "HistogramRecord", try_from = "HistogramRecord")]
 pub struct Histogram {
     bin_width: f64,
     bins: Vec<u64>,
@@ -27,6 +29,69 @@ pub struct Summary {
     pub p95: Option<f64>,
     /// Largest value.
     pub max: Option<f64>,
+}
+
+/// Most bins a stored histogram may have (a bound on what a damaged file can allocate).
+const MAX_STORED_BINS: usize = 10_000_000;
+
+/// A [`Histogram`] as stored: the non-empty bins as `[index, count]`, the maximum `null`
+/// when empty (JSON has no infinity).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct HistogramRecord {
+    bin_width: f64,
+    bins: usize,
+    counts: Vec<(usize, u64)>,
+    overflow: u64,
+    count: u64,
+    sum: f64,
+    max: Option<f64>,
+}
+
+impl From<Histogram> for HistogramRecord {
+    fn from(h: Histogram) -> Self {
+        HistogramRecord {
+            bin_width: h.bin_width,
+            bins: h.bins.len(),
+            counts: h
+                .bins
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| **c > 0)
+                .map(|(i, c)| (i, *c))
+                .collect(),
+            overflow: h.overflow,
+            count: h.count,
+            sum: h.sum,
+            max: (h.count > 0).then_some(h.max),
+        }
+    }
+}
+
+impl TryFrom<HistogramRecord> for Histogram {
+    type Error = String;
+
+    fn try_from(r: HistogramRecord) -> Result<Self, String> {
+        if r.bins == 0 || r.bins > MAX_STORED_BINS {
+            return Err(format!("a histogram of {} bins", r.bins));
+        }
+        if !(r.bin_width.is_finite() && r.bin_width > 0.0) {
+            return Err(format!("a histogram bin width of {}", r.bin_width));
+        }
+        let mut bins = vec![0; r.bins];
+        for (i, c) in r.counts {
+            *bins
+                .get_mut(i)
+                .ok_or_else(|| format!("histogram bin {i} of {}", r.bins))? = c;
+        }
+        Ok(Histogram {
+            bin_width: r.bin_width,
+            bins,
+            overflow: r.overflow,
+            count: r.count,
+            sum: r.sum,
+            max: r.max.unwrap_or(f64::NEG_INFINITY),
+        })
+    }
 }
 
 impl Histogram {
@@ -118,6 +183,23 @@ mod tests {
         assert!((s.median.unwrap() - 0.5).abs() <= 0.001);
         assert!((s.p95.unwrap() - 0.95).abs() <= 0.001);
         assert!((s.mean.unwrap() - 0.5).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_stored_histogram_reads_back_equal() {
+        let mut h = Histogram::new(5.0, 50_000);
+        for v in [0.013, 0.3, 0.30001, 7.5, 1.0 / 3.0] {
+            h.add(v);
+        }
+        let text = serde_json::to_string(&h).unwrap();
+        assert!(text.len() < 400, "{text}");
+        assert_eq!(serde_json::from_str::<Histogram>(&text).unwrap(), h);
+        let empty = Histogram::new(1.0, 10);
+        let text = serde_json::to_string(&empty).unwrap();
+        assert_eq!(serde_json::from_str::<Histogram>(&text).unwrap(), empty);
+        assert!(
+            serde_json::from_str::<Histogram>(&text.replace("\"bins\":10", "\"bins\":0")).is_err()
+        );
     }
 
     #[test]
