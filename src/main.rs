@@ -115,6 +115,10 @@ enum Command {
         /// Set a scenario parameter (`$name` in the file): KEY=VALUE, repeatable.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// Run only the (scenario, seed) pairs whose index is I modulo N (I/N, I < N);
+        /// jobs of a cluster job array share the directory (docs/cluster.md).
+        #[arg(long, value_parser = parse_shard_arg)]
+        shard: Option<(usize, usize)>,
     },
     /// Run the detector on a recorded log (CARMEN `FLASER`/`ROBOTLASER1` or JSON lines,
     /// plain or .gz; or an MCAP file of ROS 2 LaserScan messages) and write
@@ -179,6 +183,10 @@ enum Command {
         /// Worker threads (default: one per core). Results do not depend on it.
         #[arg(long)]
         threads: Option<usize>,
+        /// Run only the cells whose grid index is I modulo N (I/N, I < N); jobs of a
+        /// cluster job array share the directory (docs/cluster.md).
+        #[arg(long, value_parser = parse_shard_arg)]
+        shard: Option<(usize, usize)>,
         /// Output directory (kept between runs: it holds the cache).
         #[arg(long)]
         out: PathBuf,
@@ -210,7 +218,7 @@ enum Command {
         #[arg(long, default_value_t = urbanscan::dataset::DEFAULT_FRAMES_PER_SHARD)]
         frames_per_shard: usize,
         /// Build only the scenarios whose index is I modulo N (I/N, I < N).
-        #[arg(long, value_parser = parse_dataset_shard)]
+        #[arg(long, value_parser = parse_shard_arg)]
         shard: Option<(usize, usize)>,
         /// Files per scenario: parquet, mcap, or parquet,mcap.
         #[arg(long = "format", default_value = "parquet", value_parser = parse_dataset_formats)]
@@ -395,6 +403,7 @@ fn dispatch(command: Command) -> Result<(), Failure> {
             duration,
             config,
             set,
+            shard,
         } => Ok(eval_cmd(
             &scenarios,
             seeds,
@@ -402,6 +411,7 @@ fn dispatch(command: Command) -> Result<(), Failure> {
             duration,
             config.as_deref(),
             &overrides(&set)?,
+            shard,
         )?),
         Command::Detect {
             input,
@@ -469,6 +479,7 @@ fn dispatch(command: Command) -> Result<(), Failure> {
             registration_bound,
             simultaneous_beams,
             threads,
+            shard,
             out,
         } => {
             let plan = urbanscan::sweep::SweepPlan {
@@ -494,6 +505,7 @@ fn dispatch(command: Command) -> Result<(), Failure> {
                 duration,
                 config.as_deref(),
                 threads,
+                shard,
                 &out,
             )?)
         }
@@ -551,6 +563,7 @@ fn sweep_cmd(
     duration: Option<f64>,
     config: Option<&Path>,
     threads: Option<usize>,
+    shard: Option<(usize, usize)>,
     out: &Path,
 ) -> Result<()> {
     if seeds == 0 {
@@ -578,7 +591,10 @@ fn sweep_cmd(
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let cells =
         plan.ego_speeds_kmh.len() * plan.target_speeds_kmh.len() * plan.scan_rates_hz.len().max(1);
-    let bar = progress_bar(cells as u64);
+    let mine = (0..cells)
+        .filter(|&i| urbanscan::output::shared::owns(shard, i))
+        .count();
+    let bar = progress_bar(mine as u64);
     if let Ok(style) = ProgressStyle::with_template(
         "{spinner} sweep [{bar:40}] {pos}/{len} cells, {elapsed} elapsed, ETA {eta}",
     ) {
@@ -589,17 +605,18 @@ fn sweep_cmd(
         .build()
         .context("cannot start the worker threads")?;
     let result = pool.install(|| {
-        urbanscan::sweep::sweep(&text, &name, &plan, &options, out, &|done, _| {
+        urbanscan::sweep::sweep(&text, &name, &plan, &options, out, shard, &|done, _| {
             bar.set_position(done)
         })
     })?;
     bar.finish_and_clear();
-    let written = pool.install(|| urbanscan::sweep::write_outputs(out, &result, &plan))?;
-    for line in urbanscan::sweep::limits(&result.rows, &plan) {
+    let (results, written) =
+        pool.install(|| urbanscan::sweep::write_outputs(out, &result, &plan))?;
+    for line in urbanscan::sweep::limits(&results.rows, &results.missing, &plan) {
         println!("{line}");
     }
     println!(
-        "{} cells ({} from the cache) in {:.1} s -> {}",
+        "{} cells ({} from the cache) in {:.1} s -> {}{}",
         result.rows.len(),
         result.cached,
         result.wall_s,
@@ -608,7 +625,16 @@ fn sweep_cmd(
             .filter_map(|p| p.file_name())
             .map(|n| n.to_string_lossy().into_owned())
             .collect::<Vec<_>>()
-            .join(", ")
+            .join(", "),
+        if results.complete {
+            String::new()
+        } else {
+            format!(
+                " (incomplete: {} of {} cells missing)",
+                results.missing.len(),
+                result.grid.len()
+            )
+        }
     );
     Ok(())
 }
@@ -674,8 +700,8 @@ enum GeneratorKind {
 fn parse_seed_range(s: &str) -> Result<std::ops::Range<u64>, String> {
     urbanscan::dataset::parse_seeds(s).map_err(|e| e.to_string())
 }
-fn parse_dataset_shard(s: &str) -> Result<(usize, usize), String> {
-    urbanscan::dataset::parse_shard(s).map_err(|e| e.to_string())
+fn parse_shard_arg(s: &str) -> Result<(usize, usize), String> {
+    urbanscan::output::shared::parse_shard(s)
 }
 fn parse_dataset_formats(s: &str) -> Result<urbanscan::dataset::Formats, String> {
     urbanscan::dataset::parse_formats(s).map_err(|e| e.to_string())
@@ -1127,25 +1153,19 @@ fn eval_cmd(
     duration: Option<f64>,
     config: Option<&Path>,
     overrides: &BTreeMap<String, f64>,
+    shard: Option<(usize, usize)>,
 ) -> Result<()> {
     let mut list = Vec::new();
     for p in scenarios {
-        list.push(load_scenario(Some(p), overrides)?.0);
+        list.push(load_scenario(Some(p), overrides)?);
     }
     let options = run::RunOptions {
         sim: sim_options(None, duration)?,
         detector: detector_config(config)?,
         scoring: Default::default(),
     };
-    let staging = urbanscan::output::StagingDir::new(out)?;
-    let ev = eval::eval(&list, seeds, &options)?;
-    urbanscan::output::manifest::write_json(&staging.path("eval.json"), &ev)?;
-    report::write_report_files(
-        &staging,
-        &ev.overall,
-        &eval::roc_plot("ROC: all scenarios", &ev.overall),
-    )?;
-    let dir = staging.commit()?;
+    let run = eval::eval_into(out, &list, overrides, seeds, &options, shard)?;
+    let (ev, files) = eval::write_eval_outputs(out, &run, &options)?;
     println!(
         "{:<28} {:>8} {:>8} {:>8} {:>8} {:>8}",
         "scenario", "frames", "TPR P", "FPR P", "AUC P", "AUC D"
@@ -1162,10 +1182,30 @@ fn eval_cmd(
             f(r.report.deterministic.auc)
         );
     }
-    print!("{}", report::table_one(&ev.overall));
+    if let Some(overall) = &ev.overall {
+        print!("{}", report::table_one(overall));
+    }
     println!(
-        "Wrote {}/{{eval.json, report.json, roc.svg, summary.md}}",
-        dir.display()
+        "{} of {} runs done by this job ({} from the cache); wrote {}/{{{}}}{}",
+        run.assigned,
+        run.pairs.len(),
+        run.cached,
+        out.display(),
+        files
+            .iter()
+            .filter_map(|p| p.file_name())
+            .map(|n| n.to_string_lossy().into_owned())
+            .collect::<Vec<_>>()
+            .join(", "),
+        if ev.complete {
+            String::new()
+        } else {
+            format!(
+                " (incomplete: {} of {} runs missing)",
+                ev.missing.len(),
+                run.pairs.len()
+            )
+        }
     );
     Ok(())
 }

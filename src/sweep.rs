@@ -13,6 +13,11 @@
 //! configuration, program version), so an interrupted sweep resumes where it stopped.
 //! Timings go to `timing.json` only: `results.csv` and `results.json` compare byte for
 //! byte between runs.
+//!
+//! With `--shard I/N` a run does only the cells whose grid index is `I` modulo `N`; every
+//! run then rewrites the top-level files from all the cells present in the cache, whoever
+//! ran them ([`crate::output::shared`]), listing the absent ones as missing. N jobs
+//! writing into one directory give the files of one unsharded run, byte for byte.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -27,6 +32,8 @@ use sim::SimOptions;
 use sim::scenario::Template;
 
 use crate::eval::merge_outcomes;
+use crate::output::OutputError;
+use crate::output::shared::{self, SharedDir};
 use crate::report::{Report, SchemeReport};
 use crate::run::{self, NoObserver, RunOptions};
 
@@ -66,6 +73,9 @@ pub enum SweepError {
         /// The cause.
         source: std::io::Error,
     },
+    /// Writing the cache or the outputs failed.
+    #[error(transparent)]
+    Output(#[from] OutputError),
 }
 
 /// What to sweep.
@@ -157,17 +167,55 @@ impl SweepRow {
     }
 }
 
-/// A sweep's results and timing.
+/// Where a cell is in the grid.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepCell {
+    /// Ego speed, km/h.
+    pub ego_speed_kmh: f64,
+    /// Target speed, km/h.
+    pub target_speed_kmh: f64,
+    /// Scan rate, Hz.
+    pub scan_rate_hz: f64,
+}
+
+impl SweepCell {
+    fn of(row: &SweepRow) -> SweepCell {
+        SweepCell {
+            ego_speed_kmh: row.ego_speed_kmh,
+            target_speed_kmh: row.target_speed_kmh,
+            scan_rate_hz: row.scan_rate_hz,
+        }
+    }
+}
+
+/// What one run of a sweep did: the cells of its shard, run or taken from the cache.
 #[derive(Clone, Debug)]
 pub struct SweepResult {
-    /// One row per cell: scan rates, then ego speeds, then target speeds, ascending as given.
+    /// Every cell of the grid with its cache key, in grid order (scan rates, then ego
+    /// speeds, then target speeds, as given).
+    pub grid: Vec<(SweepCell, String)>,
+    /// The rows of this run's cells (its shard; every cell without `--shard`), grid order.
     pub rows: Vec<SweepRow>,
-    /// Cells taken from the cache.
+    /// Of those, taken from the cache.
     pub cached: usize,
-    /// Wall time of every cell that ran, seconds (0 for cached ones), in row order.
+    /// Wall time of every cell of this run, seconds (0 for cached ones), in row order.
     pub cell_wall_s: Vec<f64>,
     /// Wall time of the sweep, seconds.
     pub wall_s: f64,
+    /// The shard `(I, N)` this run did, if any.
+    pub shard: Option<(usize, usize)>,
+}
+
+/// The sweep's results as the directory holds them: the cells present in the cache,
+/// whichever run made them.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SweepResults {
+    /// The rows of the cells present, in grid order.
+    pub rows: Vec<SweepRow>,
+    /// Every cell of the grid is present.
+    pub complete: bool,
+    /// The cells absent (not run yet, or by a shard not finished), in grid order.
+    pub missing: Vec<SweepCell>,
 }
 
 /// Parses `start:stop:step` (stop included, within rounding) or a comma list.
@@ -254,6 +302,25 @@ fn cell_key(
     plan: &SweepPlan,
     options: &RunOptions,
 ) -> String {
+    run_key(
+        text,
+        values,
+        &plan.seeds,
+        &[u8::from(plan.simultaneous_beams)],
+        options,
+    )
+}
+
+/// A cache key of runs (the hex SHA-256 of everything that determines them): the
+/// program version, the scenario's text and parameter values, the seeds, `extra` bytes
+/// of the caller's, the duration, the detector and the scoring settings.
+pub(crate) fn run_key(
+    text: &str,
+    values: &BTreeMap<String, f64>,
+    seeds: &[u64],
+    extra: &[u8],
+    options: &RunOptions,
+) -> String {
     let mut hasher = Sha256::new();
     hasher.update(env!("CARGO_PKG_VERSION").as_bytes());
     hasher.update(text.as_bytes());
@@ -261,10 +328,10 @@ fn cell_key(
         hasher.update(k.as_bytes());
         hasher.update(v.to_bits().to_le_bytes());
     }
-    for seed in &plan.seeds {
+    for seed in seeds {
         hasher.update(seed.to_le_bytes());
     }
-    hasher.update([u8::from(plan.simultaneous_beams)]);
+    hasher.update(extra);
     hasher.update(format!("{:?}", options.sim.duration).as_bytes());
     hasher.update(
         serde_json::to_string(&options.detector)
@@ -290,21 +357,31 @@ fn io_error(path: &Path, source: std::io::Error) -> SweepError {
     }
 }
 
-/// Runs a sweep of `template` (text and name) into `dir`'s cache; `progress(done, total)`
-/// is called as cells finish.
+/// The cache directory of a sweep or an evaluation.
+pub(crate) const CACHE: &str = "cache";
+
+/// Reads a cached cell: its row, when the file parses and is the cell's.
+fn read_cell(cache: &SharedDir, key: &str, cell: &SweepCell) -> Option<SweepRow> {
+    let bytes = std::fs::read(cache.file(&format!("{key}.json"))).ok()?;
+    let row: SweepRow = serde_json::from_slice(&bytes).ok()?;
+    (SweepCell::of(&row) == *cell).then_some(row)
+}
+
+/// Runs a sweep of `template` (text and name) into `dir`'s cache: the cells of `shard`
+/// (every cell for `None`) that the cache does not hold yet. `progress(done, total)` is
+/// called as this run's cells finish.
 pub fn sweep(
     text: &str,
     name: &str,
     plan: &SweepPlan,
     options: &RunOptions,
     dir: &Path,
+    shard: Option<(usize, usize)>,
     progress: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<SweepResult, SweepError> {
     let start = Instant::now();
     let template = Template::parse(text, name).map_err(|e| SweepError::Template(e.to_string()))?;
     check_template(&template, plan)?;
-    let cache = dir.join("cache");
-    std::fs::create_dir_all(&cache).map_err(|e| io_error(&cache, e))?;
     let cells = cells(plan);
     // Every cell's scenario first, so that a bad value stops the sweep before it runs.
     let mut jobs = Vec::with_capacity(cells.len());
@@ -327,25 +404,48 @@ pub fn sweep(
         let key = cell_key(text, &values, plan, options);
         jobs.push((rate, ego, target, scenario, key));
     }
-    let total = jobs.len() as u64;
+    // The template's own scan rate, for the cells of a sweep that does not set one.
+    let own_rate = match jobs.first() {
+        Some((None, _, _, scenario, _)) => template_rate(scenario, options),
+        _ => 0.0,
+    };
+    let grid: Vec<(SweepCell, String)> = jobs
+        .iter()
+        .map(|(rate, ego, target, _, key)| {
+            let cell = SweepCell {
+                ego_speed_kmh: *ego,
+                target_speed_kmh: *target,
+                scan_rate_hz: rate.unwrap_or(own_rate),
+            };
+            (cell, key.clone())
+        })
+        .collect();
+    let cache_path = dir.join(CACHE);
+    std::fs::create_dir_all(&cache_path).map_err(|e| io_error(&cache_path, e))?;
+    let cache = SharedDir::new(&cache_path, None);
+    let listing = cache.list()?;
+    let mine: Vec<usize> = (0..jobs.len())
+        .filter(|&i| shared::owns(shard, i))
+        .collect();
+    let total = mine.len() as u64;
     let done = AtomicU64::new(0);
-    let outcomes: Vec<Result<(SweepRow, bool, f64), SweepError>> = jobs
+    let outcomes: Vec<Result<(SweepRow, bool, f64), SweepError>> = mine
         .par_iter()
-        .map(|(rate, ego, target, scenario, key)| {
-            let path = cache.join(format!("{key}.json"));
-            let cached = std::fs::read(&path)
-                .ok()
-                .and_then(|bytes| serde_json::from_slice::<SweepRow>(&bytes).ok());
-            let result = match cached {
+        .map(|&i| {
+            let ((rate, ego, target, scenario, key), (cell, _)) = jobs
+                .get(i)
+                .zip(grid.get(i))
+                .ok_or_else(|| SweepError::Template(format!("no cell {i}")))?;
+            let file = format!("{key}.json");
+            let result = match read_cell(&cache, key, cell) {
                 Some(row) => Ok((row, true, 0.0)),
                 None => {
                     let t = Instant::now();
+                    // Temporaries of this cell left by a killed run.
+                    cache.remove_leftovers(&listing, &[file.as_str()])?;
                     run_cell(*rate, *ego, *target, scenario, plan, options).and_then(|row| {
                         let json = serde_json::to_vec_pretty(&row).unwrap_or_default();
-                        let partial = path.with_extension("json.partial");
-                        std::fs::write(&partial, json)
-                            .and_then(|()| std::fs::rename(&partial, &path))
-                            .map_err(|e| io_error(&path, e))?;
+                        cache.write_shared(&file, &json)?;
                         Ok((row, false, t.elapsed().as_secs_f64()))
                     })
                 }
@@ -364,11 +464,39 @@ pub fn sweep(
         cell_wall_s.push(wall);
     }
     Ok(SweepResult {
+        grid,
         rows,
         cached,
         cell_wall_s,
         wall_s: start.elapsed().as_secs_f64(),
+        shard,
     })
+}
+
+/// The scan rate of a scenario as the simulator runs it (0 when it cannot start: the
+/// cell then fails when it runs).
+fn template_rate(scenario: &sim::Scenario, options: &RunOptions) -> f64 {
+    sim::Simulator::new(scenario, &options.sim)
+        .map(|s| s.scan_rate_hz())
+        .unwrap_or(0.0)
+}
+
+/// The results of the cells present in `dir`'s cache, in grid order.
+pub fn collect(dir: &Path, grid: &[(SweepCell, String)]) -> SweepResults {
+    let cache = SharedDir::new(dir.join(CACHE), None);
+    let mut rows = Vec::new();
+    let mut missing = Vec::new();
+    for (cell, key) in grid {
+        match read_cell(&cache, key, cell) {
+            Some(row) => rows.push(row),
+            None => missing.push(*cell),
+        }
+    }
+    SweepResults {
+        complete: missing.is_empty(),
+        rows,
+        missing,
+    }
 }
 
 /// Runs one cell over every seed, in order.
@@ -396,9 +524,7 @@ fn run_cell(
     let report = Report::new(&merged, &options.detector);
     let scan_rate_hz = match rate {
         Some(r) => r,
-        None => sim::Simulator::new(scenario, &options.sim)
-            .map(|s| s.scan_rate_hz())
-            .unwrap_or(0.0),
+        None => template_rate(scenario, options),
     };
     Ok(SweepRow {
         ego_speed_kmh: ego,
@@ -448,22 +574,42 @@ pub fn csv(rows: &[SweepRow]) -> String {
     out
 }
 
-/// The distinct scan rates of the rows, in order of appearance.
-fn rates(rows: &[SweepRow]) -> Vec<f64> {
+/// The distinct scan rates of the cells, in order of appearance.
+fn rates(cells: impl IntoIterator<Item = SweepCell>) -> Vec<f64> {
     let mut out: Vec<f64> = Vec::new();
-    for r in rows {
-        if !out.contains(&r.scan_rate_hz) {
-            out.push(r.scan_rate_hz);
+    for c in cells {
+        if !out.contains(&c.scan_rate_hz) {
+            out.push(c.scan_rate_hz);
         }
     }
     out
 }
 
-/// The limits found, in words, one line per scan rate.
-pub fn limits(rows: &[SweepRow], plan: &SweepPlan) -> Vec<String> {
+/// The limits found, in words, one line per scan rate; with cells `missing`, the limits
+/// of the cells present, saying how many are missing.
+pub fn limits(rows: &[SweepRow], missing: &[SweepCell], plan: &SweepPlan) -> Vec<String> {
     let mut lines = Vec::new();
-    for rate in rates(rows) {
+    let all = rows
+        .iter()
+        .map(SweepCell::of)
+        .chain(missing.iter().copied());
+    for rate in rates(all) {
+        let absent = missing.iter().filter(|c| c.scan_rate_hz == rate).count();
         let at: Vec<&SweepRow> = rows.iter().filter(|r| r.scan_rate_hz == rate).collect();
+        if at.is_empty() {
+            lines.push(format!(
+                "at {rate} Hz no cell is present yet ({absent} missing)"
+            ));
+            continue;
+        }
+        let incomplete = if absent > 0 {
+            format!(
+                " ({absent} of {} cells missing: limits of the cells present)",
+                absent + at.len()
+            )
+        } else {
+            String::new()
+        };
         // Registration: by ego speed, the worst cell over target speeds.
         let mut ego: Vec<f64> = at.iter().map(|r| r.ego_speed_kmh).collect();
         ego.dedup();
@@ -537,7 +683,9 @@ pub fn limits(rows: &[SweepRow], plan: &SweepPlan) -> Vec<String> {
                 )
             }
         };
-        lines.push(format!("at {rate} Hz {registration}; {detection}"));
+        lines.push(format!(
+            "at {rate} Hz {registration}; {detection}{incomplete}"
+        ));
     }
     lines
 }
@@ -576,21 +724,24 @@ fn colour(value: Option<f64>) -> String {
     )
 }
 
-/// A heatmap SVG: one panel per scan rate, ego speed across, target speed up, each cell
-/// coloured by `value` (scaled by `scale` into [0, 1]) and labelled, with the boundary
-/// between cells that hold (`holds`) and cells that do not drawn in red.
+/// A heatmap SVG of the cells of `grid`: one panel per scan rate, ego speed across,
+/// target speed up, each cell with a row in `rows` coloured by `value` (scaled by `scale`
+/// into [0, 1]) and labelled, with the boundary between cells that hold (`holds`) and
+/// cells that do not drawn in red; a cell of the grid without a row is hatched and
+/// labelled `missing`.
 pub fn heatmap(
     title: &str,
+    grid: &[SweepCell],
     rows: &[SweepRow],
     value: &dyn Fn(&SweepRow) -> Option<f64>,
     scale: f64,
     holds: &dyn Fn(&SweepRow) -> bool,
 ) -> String {
-    let rates = rates(rows);
-    let mut egos: Vec<f64> = rows.iter().map(|r| r.ego_speed_kmh).collect();
+    let rates = rates(grid.iter().copied());
+    let mut egos: Vec<f64> = grid.iter().map(|c| c.ego_speed_kmh).collect();
     egos.sort_by(f64::total_cmp);
     egos.dedup();
-    let mut targets: Vec<f64> = rows.iter().map(|r| r.target_speed_kmh).collect();
+    let mut targets: Vec<f64> = grid.iter().map(|c| c.target_speed_kmh).collect();
     targets.sort_by(f64::total_cmp);
     targets.dedup();
     let cell = 44.0;
@@ -608,6 +759,15 @@ pub fn heatmap(
         s,
         r#"<rect width="{width}" height="{height}" fill="white"/>"#
     );
+    let any_missing = grid
+        .iter()
+        .any(|c| !rows.iter().any(|r| SweepCell::of(r) == *c));
+    if any_missing {
+        let _ = writeln!(
+            s,
+            r##"<defs><pattern id="missing" width="8" height="8" patternUnits="userSpaceOnUse" patternTransform="rotate(45)"><rect width="8" height="8" fill="#f2f2f2"/><line x1="0" y1="0" x2="0" y2="8" stroke="#a0a0a0" stroke-width="3"/></pattern></defs>"##
+        );
+    }
     let _ = writeln!(
         s,
         r#"<text x="{}" y="24" font-size="16" text-anchor="middle">{}</text>"#,
@@ -626,11 +786,28 @@ pub fn heatmap(
             rows.iter()
                 .find(|r| r.scan_rate_hz == rate && r.ego_speed_kmh == e && r.target_speed_kmh == t)
         };
+        let in_grid = |e: f64, t: f64| {
+            grid.iter()
+                .any(|c| c.scan_rate_hz == rate && c.ego_speed_kmh == e && c.target_speed_kmh == t)
+        };
         for (i, &e) in egos.iter().enumerate() {
             for (j, &t) in targets.iter().enumerate() {
                 let x = x0 + i as f64 * cell;
                 let y = top + (targets.len() - 1 - j) as f64 * cell;
                 let row = find(e, t);
+                if row.is_none() && in_grid(e, t) {
+                    let _ = writeln!(
+                        s,
+                        r#"<rect x="{x}" y="{y}" width="{cell}" height="{cell}" fill="url(#missing)" stroke="white"/>"#
+                    );
+                    let _ = writeln!(
+                        s,
+                        r#"<text x="{}" y="{}" font-size="9" text-anchor="middle" fill="black">missing</text>"#,
+                        x + cell / 2.0,
+                        y + cell / 2.0 + 3.0
+                    );
+                    continue;
+                }
                 let v = row.and_then(value);
                 let _ = writeln!(
                     s,
@@ -649,10 +826,11 @@ pub fn heatmap(
                     x + cell / 2.0,
                     y + cell / 2.0 + 3.0
                 );
-                // Boundary: right and upper neighbours that differ.
+                // Boundary: right and upper neighbours that differ (missing cells have none).
                 let here = row.is_some_and(holds);
                 if let Some(&next) = egos.get(i + 1)
-                    && find(next, t).is_some_and(holds) != here
+                    && let Some(neighbour) = find(next, t)
+                    && holds(neighbour) != here
                 {
                     let _ = writeln!(
                         s,
@@ -662,7 +840,8 @@ pub fn heatmap(
                     );
                 }
                 if let Some(&up) = targets.get(j + 1)
-                    && find(e, up).is_some_and(holds) != here
+                    && let Some(neighbour) = find(e, up)
+                    && holds(neighbour) != here
                 {
                     let _ = writeln!(
                         s,
@@ -704,28 +883,98 @@ pub fn heatmap(
     }
     let _ = writeln!(
         s,
-        r#"<text x="{}" y="{}" font-size="11" text-anchor="middle">red line: boundary between cells that hold and cells that break down</text>"#,
+        r#"<text x="{}" y="{}" font-size="11" text-anchor="middle">red line: boundary between cells that hold and cells that break down{}</text>"#,
         width / 2.0,
-        height - 10.0
+        height - 10.0,
+        if any_missing {
+            "; hatched: cells missing (not run yet)"
+        } else {
+            ""
+        }
     );
     s.push_str("</svg>\n");
     s
 }
 
-/// Writes `results.csv`, `results.json`, `tpr.svg`, `registration.svg`, `timing.json` and
-/// `limits.txt` into `dir`, each whole or not at all.
+/// The top-level files of a sweep directory, rewritten by every run.
+const TOP_LEVEL: [&str; 6] = [
+    "results.csv",
+    "results.json",
+    "tpr.svg",
+    "registration.svg",
+    "limits.txt",
+    "timing.json",
+];
+
+/// Writes `results.csv`, `results.json`, `tpr.svg`, `registration.svg` and `limits.txt`
+/// into `dir` from every cell of the grid present in its cache (whichever run made it),
+/// again until no cell appeared meanwhile, then this run's `timing.json`; each file whole
+/// (temporary, then rename). Returns the results written and the files.
 pub fn write_outputs(
     dir: &Path,
     result: &SweepResult,
     plan: &SweepPlan,
-) -> Result<Vec<PathBuf>, SweepError> {
-    let write = |name: &str, text: &str| -> Result<PathBuf, SweepError> {
-        let path = dir.join(name);
-        crate::testing::write_atomically(&path, text).map_err(|e| io_error(&path, e))?;
-        Ok(path)
-    };
-    let json = serde_json::to_string_pretty(&result.rows).unwrap_or_default() + "\n";
+) -> Result<(SweepResults, Vec<PathBuf>), SweepError> {
+    let top = SharedDir::new(dir, None);
+    let cache = SharedDir::new(dir.join(CACHE), None);
+    let expected: std::collections::BTreeSet<String> = result
+        .grid
+        .iter()
+        .map(|(_, key)| format!("{key}.json"))
+        .collect();
+    let cells: Vec<SweepCell> = result.grid.iter().map(|(c, _)| *c).collect();
+    let tpr_bound = plan.tpr_bound;
+    let reg_bound = plan.registration_bound_m;
+    let results = shared::until_stable(
+        || -> Result<Vec<String>, SweepError> {
+            Ok(cache
+                .list()?
+                .into_iter()
+                .filter(|n| expected.contains(n))
+                .collect())
+        },
+        |_| {
+            top.remove_leftovers(&top.list()?, &TOP_LEVEL)?;
+            let results = collect(dir, &result.grid);
+            let json = serde_json::to_string_pretty(&results).unwrap_or_default() + "\n";
+            let files = [
+                ("results.csv", csv(&results.rows)),
+                ("results.json", json),
+                (
+                    "tpr.svg",
+                    heatmap(
+                        &format!("Probabilistic TPR (breakdown: TPR < {tpr_bound})"),
+                        &cells,
+                        &results.rows,
+                        &|r| r.probabilistic.tpr,
+                        1.0,
+                        &|r| r.detection_holds(plan),
+                    ),
+                ),
+                (
+                    "registration.svg",
+                    heatmap(
+                        &format!("Registration error p95, m (breakdown: > {reg_bound} m)"),
+                        &cells,
+                        &results.rows,
+                        &|r| r.registration_p95_m,
+                        (2.0 * reg_bound).max(1e-9),
+                        &|r| r.registration_holds(plan),
+                    ),
+                ),
+                (
+                    "limits.txt",
+                    limits(&results.rows, &results.missing, plan).join("\n") + "\n",
+                ),
+            ];
+            for (name, text) in &files {
+                top.write_shared(name, text.as_bytes())?;
+            }
+            Ok(results)
+        },
+    )?;
     let timing = serde_json::json!({
+        "shard": shared::shard_text(result.shard),
         "wall_s": result.wall_s,
         "cells": result.rows.len(),
         "cached": result.cached,
@@ -735,40 +984,12 @@ pub fn write_outputs(
         "cell_wall_s": result.cell_wall_s,
         "threads": rayon::current_num_threads(),
     });
-    let tpr_bound = plan.tpr_bound;
-    let reg_bound = plan.registration_bound_m;
-    Ok(vec![
-        write("results.csv", &csv(&result.rows))?,
-        write("results.json", &json)?,
-        write(
-            "tpr.svg",
-            &heatmap(
-                &format!("Probabilistic TPR (breakdown: TPR < {tpr_bound})"),
-                &result.rows,
-                &|r| r.probabilistic.tpr,
-                1.0,
-                &|r| r.detection_holds(plan),
-            ),
-        )?,
-        write(
-            "registration.svg",
-            &heatmap(
-                &format!("Registration error p95, m (breakdown: > {reg_bound} m)"),
-                &result.rows,
-                &|r| r.registration_p95_m,
-                (2.0 * reg_bound).max(1e-9),
-                &|r| r.registration_holds(plan),
-            ),
-        )?,
-        write(
-            "limits.txt",
-            &(limits(&result.rows, plan).join("\n") + "\n"),
-        )?,
-        write(
-            "timing.json",
-            &(serde_json::to_string_pretty(&timing).unwrap_or_default() + "\n"),
-        )?,
-    ])
+    top.write_shared(
+        "timing.json",
+        (serde_json::to_string_pretty(&timing).unwrap_or_default() + "\n").as_bytes(),
+    )?;
+    let paths = TOP_LEVEL.iter().map(|n| dir.join(n)).collect();
+    Ok((results, paths))
 }
 
 #[cfg(test)]
@@ -837,7 +1058,7 @@ mod tests {
             row(100.0, 20.0, Some(0.81), Some(0.4)),
             row(100.0, 40.0, Some(0.82), Some(0.4)),
         ];
-        let lines = limits(&rows, &plan);
+        let lines = limits(&rows, &[], &plan);
         assert_eq!(lines.len(), 1);
         assert!(
             lines[0].contains("holds up to 50 km/h ego speed and fails from 100 km/h"),
@@ -855,9 +1076,36 @@ mod tests {
         let text = csv(&rows[..1]);
         let fields: Vec<&str> = text.lines().nth(1).unwrap().split(',').collect();
         assert_eq!(fields[5], "");
-        let svg = heatmap("t", &rows, &|r| r.probabilistic.tpr, 1.0, &|r| {
+        let grid: Vec<SweepCell> = rows.iter().map(SweepCell::of).collect();
+        let svg = heatmap("t", &grid, &rows, &|r| r.probabilistic.tpr, 1.0, &|r| {
             r.detection_holds(&plan)
         });
         assert!(svg.contains("n/a") && svg.contains("#d62728"));
+        assert!(!svg.contains("missing"));
+        // A missing cell is hatched and labelled, never drawn as a value, and draws no
+        // boundary; the limits say so.
+        let present: Vec<SweepRow> = rows
+            .iter()
+            .filter(|r| r.ego_speed_kmh != 50.0)
+            .cloned()
+            .collect();
+        let missing: Vec<SweepCell> = grid
+            .iter()
+            .filter(|c| c.ego_speed_kmh == 50.0)
+            .copied()
+            .collect();
+        let svg = heatmap("t", &grid, &present, &|r| r.probabilistic.tpr, 1.0, &|r| {
+            r.detection_holds(&plan)
+        });
+        assert_eq!(svg.matches(">missing</text>").count(), 3, "{svg}");
+        assert_eq!(svg.matches("url(#missing)").count(), 3);
+        let lines = limits(&present, &missing, &plan);
+        assert!(
+            lines[0].ends_with("(3 of 9 cells missing: limits of the cells present)"),
+            "{}",
+            lines[0]
+        );
+        let lines = limits(&[], &missing, &plan);
+        assert_eq!(lines, ["at 37.5 Hz no cell is present yet (3 missing)"]);
     }
 }

@@ -192,7 +192,7 @@ fn eval_adds_up_the_runs_clear_mot_counts() {
         sum.add(&outcome.scorer.mot.as_ref().unwrap().counts);
     }
     assert!(sum.matches > 0, "{sum:?}");
-    let overall = e.overall.mot.as_ref().unwrap();
+    let overall = e.overall.as_ref().unwrap().mot.as_ref().unwrap();
     assert_eq!(overall.counts, sum);
     assert_eq!(overall.mota, sum.mota());
     assert_eq!(e.rows[0].report.mot.as_ref().unwrap().counts, sum);
@@ -202,5 +202,5 @@ fn eval_adds_up_the_runs_clear_mot_counts() {
         ..RunOptions::default()
     };
     let e = urbanscan::eval::eval(std::slice::from_ref(&scenario), Some(0..1), &paper).unwrap();
-    assert!(e.overall.mot.is_none());
+    assert!(e.overall.as_ref().unwrap().mot.is_none());
 }
