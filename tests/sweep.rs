@@ -105,8 +105,9 @@ fn a_cell_with_no_moving_target_has_an_undefined_tpr() {
         }
     }
     let json: serde_json::Value = serde_json::from_str(&read(out.join("results.json"))).unwrap();
-    assert!(json[0]["probabilistic"]["tpr"].is_null());
-    assert!(json[1]["probabilistic"]["tpr"].is_number());
+    assert!(json["rows"][0]["probabilistic"]["tpr"].is_null());
+    assert!(json["rows"][1]["probabilistic"]["tpr"].is_number());
+    assert_eq!(json["complete"], true);
 }
 
 #[test]
