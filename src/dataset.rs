@@ -1289,17 +1289,8 @@ fn write_top_level(
     let specs: Vec<ScenarioSpec> = (0..total)
         .map(|i| plan(options, i, false).map(|p| p.spec))
         .collect::<Result<_, _>>()?;
-    let scenario_manifests = || -> Result<Vec<String>, DatasetError> {
-        Ok(dir
-            .list()?
-            .into_iter()
-            .filter(|n| n.starts_with("scenario-") && n.ends_with(".json"))
-            .collect())
-    };
-    shared::until_stable(scenario_manifests, |present| {
-        // Leftover temporaries of top-level files (of killed runs; a concurrent job whose
-        // temporary goes writes it again).
-        dir.remove_leftovers(&dir.list()?, &TOP_LEVEL)?;
+    let is_manifest = |n: &str| n.starts_with("scenario-") && n.ends_with(".json");
+    shared::rewrite_top_level(dir, &TOP_LEVEL, dir, &is_manifest, |present| {
         let mut manifests = Vec::new();
         for i in 0..total {
             let name = scenario_manifest_name(i);

@@ -388,16 +388,12 @@ pub fn write_eval_outputs(
         .iter()
         .map(|(_, key)| format!("{key}.json"))
         .collect();
-    let (report, mut files) = shared::until_stable(
-        || -> Result<Vec<String>, EvalError> {
-            Ok(cache
-                .list()?
-                .into_iter()
-                .filter(|n| expected.contains(n))
-                .collect())
-        },
-        |_| {
-            top.remove_leftovers(&top.list()?, &TOP_LEVEL)?;
+    let (report, mut files) = shared::rewrite_top_level(
+        &top,
+        &TOP_LEVEL,
+        &cache,
+        &|n| expected.contains(n),
+        |_| -> Result<_, EvalError> {
             let report = collect(dir, run, options);
             top.write_shared("eval.json", &pretty_json(&report)?)?;
             let mut files = vec![dir.join("eval.json")];

@@ -620,12 +620,7 @@ fn sweep_cmd(
         result.rows.len(),
         result.cached,
         result.wall_s,
-        written
-            .iter()
-            .filter_map(|p| p.file_name())
-            .map(|n| n.to_string_lossy().into_owned())
-            .collect::<Vec<_>>()
-            .join(", "),
+        file_names(&written),
         if results.complete {
             String::new()
         } else {
@@ -637,6 +632,16 @@ fn sweep_cmd(
         }
     );
     Ok(())
+}
+
+/// The files' names, comma-separated.
+fn file_names(paths: &[PathBuf]) -> String {
+    paths
+        .iter()
+        .filter_map(|p| p.file_name())
+        .map(|n| n.to_string_lossy().into_owned())
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// `N` comma-separated finite numbers.
@@ -1191,12 +1196,7 @@ fn eval_cmd(
         run.pairs.len(),
         run.cached,
         out.display(),
-        files
-            .iter()
-            .filter_map(|p| p.file_name())
-            .map(|n| n.to_string_lossy().into_owned())
-            .collect::<Vec<_>>()
-            .join(", "),
+        file_names(&files),
         if ev.complete {
             String::new()
         } else {

@@ -925,16 +925,12 @@ pub fn write_outputs(
     let cells: Vec<SweepCell> = result.grid.iter().map(|(c, _)| *c).collect();
     let tpr_bound = plan.tpr_bound;
     let reg_bound = plan.registration_bound_m;
-    let results = shared::until_stable(
-        || -> Result<Vec<String>, SweepError> {
-            Ok(cache
-                .list()?
-                .into_iter()
-                .filter(|n| expected.contains(n))
-                .collect())
-        },
-        |_| {
-            top.remove_leftovers(&top.list()?, &TOP_LEVEL)?;
+    let results = shared::rewrite_top_level(
+        &top,
+        &TOP_LEVEL,
+        &cache,
+        &|n| expected.contains(n),
+        |_| -> Result<SweepResults, SweepError> {
             let results = collect(dir, &result.grid);
             let json = serde_json::to_string_pretty(&results).unwrap_or_default() + "\n";
             let files = [

@@ -257,6 +257,28 @@ pub fn until_stable<T, E>(
     }
 }
 
+/// Rewrites the top-level files of `top` (named in `top_level`) from the units in `units`
+/// (the names for which `is_unit` is true), again until no unit appeared meanwhile
+/// ([`until_stable`]): each round first removes other processes' leftover temporaries of
+/// the top-level files, then calls `write(&units present)`.
+pub fn rewrite_top_level<T, E: From<OutputError>>(
+    top: &SharedDir,
+    top_level: &[&str],
+    units: &SharedDir,
+    is_unit: &dyn Fn(&str) -> bool,
+    mut write: impl FnMut(&[String]) -> Result<T, E>,
+) -> Result<T, E> {
+    until_stable(
+        || -> Result<Vec<String>, E> {
+            Ok(units.list()?.into_iter().filter(|n| is_unit(n)).collect())
+        },
+        |present| {
+            top.remove_leftovers(&top.list()?, top_level)?;
+            write(present)
+        },
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -306,7 +328,8 @@ mod tests {
 
     #[test]
     fn until_stable_repeats_while_units_appear() {
-        let mut listings = vec![vec!["a"], vec!["a", "b"], vec!["a", "b"]];
+        // Round 1 lists ["a"] before writing and ["a", "b"] after; round 2 ["a", "b"] twice.
+        let mut listings = vec![vec!["a"], vec!["a", "b"], vec!["a", "b"], vec!["a", "b"]];
         listings.reverse();
         let mut writes = 0;
         let result: Result<usize, ()> = until_stable(
@@ -323,7 +346,6 @@ mod tests {
                 Ok(units.len())
             },
         );
-        // Round 1 sees ["a"], then ["a", "b"] appeared; round 2 sees it stay.
         assert_eq!(result, Ok(2));
         assert_eq!(writes, 2);
     }
