@@ -749,7 +749,12 @@ pub fn heatmap(
     let panel_w = cell * egos.len() as f64;
     let panel_h = cell * targets.len() as f64;
     let width = left + rates.len() as f64 * (panel_w + gap) + 20.0;
-    let height = top + panel_h + 70.0;
+    let any_missing = grid
+        .iter()
+        .any(|c| !rows.iter().any(|r| SweepCell::of(r) == *c));
+    // A second legend line for the missing cells.
+    let legend = if any_missing { 16.0 } else { 0.0 };
+    let height = top + panel_h + 70.0 + legend;
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -759,9 +764,6 @@ pub fn heatmap(
         s,
         r#"<rect width="{width}" height="{height}" fill="white"/>"#
     );
-    let any_missing = grid
-        .iter()
-        .any(|c| !rows.iter().any(|r| SweepCell::of(r) == *c));
     if any_missing {
         let _ = writeln!(
             s,
@@ -883,15 +885,18 @@ pub fn heatmap(
     }
     let _ = writeln!(
         s,
-        r#"<text x="{}" y="{}" font-size="11" text-anchor="middle">red line: boundary between cells that hold and cells that break down{}</text>"#,
+        r#"<text x="{}" y="{}" font-size="11" text-anchor="middle">red line: boundary between cells that hold and cells that break down</text>"#,
         width / 2.0,
-        height - 10.0,
-        if any_missing {
-            "; hatched: cells missing (not run yet)"
-        } else {
-            ""
-        }
+        height - 10.0 - legend
     );
+    if any_missing {
+        let _ = writeln!(
+            s,
+            r#"<text x="{}" y="{}" font-size="11" text-anchor="middle">hatched: cells missing (not run yet)</text>"#,
+            width / 2.0,
+            height - 10.0
+        );
+    }
     s.push_str("</svg>\n");
     s
 }
