@@ -679,6 +679,44 @@ fn detect_reads_an_mcap_bag_from_the_command_line() {
     assert!(!missing.exists());
 }
 
+/// Runs `urbanscan detect --input INPUT --out OUT`.
+fn detect(input: &Path, out: &Path) -> std::process::Output {
+    urbanscan()
+        .args(["detect", "--input"])
+        .arg(input)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
+/// Regression: a JSON-lines scan of 10⁶ beams at 1° (a 17,453 rad span) was accepted and
+/// `detect` never finished. Now refused at once, naming the file, line and limit.
+#[test]
+fn detect_refuses_a_scan_of_a_million_beams() {
+    let d = scratch("detect_huge_scan");
+    let beams = |n: usize| vec!["1.0"; n].join(",");
+    let line = |n: usize| {
+        format!(
+            r#"{{"stamp": 1.0, "angle_min": 0.0, "angle_increment": 0.017453292519943295, "range_min": 0.0, "range_max": 80.0, "ranges": [{}]}}"#,
+            beams(n)
+        )
+    };
+    let log = d.join("huge.jsonl");
+    std::fs::write(&log, format!("{}\n{}\n", line(180), line(1_000_000))).unwrap();
+    let out = d.join("out");
+    let o = detect(&log, &out);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains(&format!("{}:2:", log.display()))
+            && stderr.contains("1000000 beams")
+            && stderr.contains("100000"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+}
+
 /// Bags urbanscan did not write: `mcap-ros2-support` writes LaserScan messages (the
 /// definition as ROS 2 ships it) on `/front/scan`, interleaved with `std_msgs/String` on
 /// `/chatter` and transforms on `/tf` and `/tf_static`, zstd-compressed and uncompressed

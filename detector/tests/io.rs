@@ -104,6 +104,116 @@ fn malformed_json_lines_are_rejected_naming_the_line() {
     assert!(error.to_string().starts_with("x.jsonl:1:"), "{error}");
 }
 
+/// A FLASER line of `n` readings (1 m each) with `count` as its `num_readings`.
+fn flaser(count: usize, n: usize, stamp: &str) -> String {
+    let ranges = vec!["1.0"; n].join(" ");
+    format!("FLASER {count} {ranges} 0 0 0 0 0 0 {stamp} host {stamp}")
+}
+
+/// A JSON line with `beams` ranges of 1 m and the given fields.
+fn json_scan(angle_increment: &str, range_min: f64, range_max: f64, beams: usize) -> String {
+    format!(
+        r#"{{"stamp": 1.0, "angle_min": -1.5, "angle_increment": {angle_increment}, "range_min": {range_min}, "range_max": {range_max}, "ranges": [{}]}}"#,
+        vec!["1.0"; beams].join(", ")
+    )
+}
+
+/// Regression: CARMEN stamps of `inf` or `nan` gave scans without a stamp; JSON lines
+/// refused them already.
+#[test]
+fn a_carmen_stamp_that_is_not_finite_is_refused() {
+    for stamp in ["inf", "nan", "-inf"] {
+        let (line, message) = parse_error(read_str(&flaser(3, 3, stamp), "t.log", None));
+        assert_eq!(line, 1);
+        assert!(
+            message.contains("ipc_timestamp") && message.contains("not finite"),
+            "{message}"
+        );
+        let robot = format!(
+            "ROBOTLASER1 0 -1.5708 3.1416 0.0175 80.0 0.01 0 2 1.5 80.0 0 1 2 0.5 1 2 0.5 0 0 0 0 0 {stamp} host 33.0"
+        );
+        let (_, message) = parse_error(read_str(&robot, "r.log", Some(Format::Carmen)));
+        assert!(
+            message.contains("`timestamp`") && message.contains("not finite"),
+            "{message}"
+        );
+    }
+}
+
+/// Regression: `range_min` above `range_max` was read, and every return then discarded.
+#[test]
+fn range_min_above_range_max_is_refused() {
+    assert!(read_str(&json_scan("0.01", 1.0, 1.0, 3), "x.jsonl", None).is_ok());
+    let (line, message) = parse_error(read_str(&json_scan("0.01", 5.0, 1.0, 3), "x.jsonl", None));
+    assert_eq!(line, 1);
+    assert!(
+        message.contains("range_min") && message.contains('5') && message.contains("range_max"),
+        "{message}"
+    );
+}
+
+/// Regression: a zero `angle_increment` (every beam on one bearing) was read.
+#[test]
+fn a_zero_angle_increment_is_refused() {
+    for increment in ["0", "0.0", "-0.0"] {
+        let (line, message) = parse_error(read_str(
+            &json_scan(increment, 0.0, 80.0, 3),
+            "x.jsonl",
+            None,
+        ));
+        assert_eq!(line, 1);
+        assert!(
+            message.contains("angle_increment") && message.contains("not zero"),
+            "{message}"
+        );
+    }
+    // A clockwise scan (negative increment) is fine.
+    assert!(read_str(&json_scan("-0.01", 0.0, 80.0, 3), "x.jsonl", None).is_ok());
+    let robot = "ROBOTLASER1 0 -1.5708 3.1416 0 80.0 0.01 0 2 1.5 80.0 0 1 2 0.5 1 2 0.5 0 0 0 0 0 33.0 host 33.0";
+    let (_, message) = parse_error(read_str(robot, "r.log", Some(Format::Carmen)));
+    assert!(message.contains("angular_resolution"), "{message}");
+}
+
+/// Regression: a scan of 10⁶ beams at 1° (17,453 rad) was read, and the detector never
+/// finished it. Scans may span a full turn and have up to `MAX_BEAMS` beams.
+#[test]
+fn scans_beyond_a_full_turn_or_the_beam_limit_are_refused() {
+    use detector::io::MAX_BEAMS;
+    let degree = 1f64.to_radians().to_string();
+    // 361 beams at 1°: exactly a full turn, both ends included.
+    assert!(read_str(&json_scan(&degree, 0.0, 80.0, 361), "x.jsonl", None).is_ok());
+    let (_, message) = parse_error(read_str(
+        &json_scan(&degree, 0.0, 80.0, 400),
+        "x.jsonl",
+        None,
+    ));
+    assert!(
+        message.contains("400 beams") && message.contains("full turn"),
+        "{message}"
+    );
+    assert!(read_str(&json_scan("1e-5", 0.0, 80.0, MAX_BEAMS), "x.jsonl", None).is_ok());
+    for beams in [MAX_BEAMS + 1, 1_000_000] {
+        let (_, message) = parse_error(read_str(
+            &json_scan(&degree, 0.0, 80.0, beams),
+            "x.jsonl",
+            None,
+        ));
+        assert!(
+            message.contains(&format!("{beams} beams")) && message.contains("100000"),
+            "{message}"
+        );
+    }
+    let (_, message) = parse_error(read_str(
+        &flaser(MAX_BEAMS + 1, MAX_BEAMS + 1, "1.0"),
+        "t.log",
+        None,
+    ));
+    assert!(
+        message.contains("num_readings") && message.contains("100000"),
+        "{message}"
+    );
+}
+
 #[test]
 fn plain_files_are_read_too_and_missing_files_are_io_errors() {
     let directory = std::env::temp_dir().join(format!("detector-io-{}", std::process::id()));

@@ -14,9 +14,33 @@
 //!   beyond `max_range` become `+inf`.
 //!
 //! Other messages (`ODOM`, `PARAM`, `NEFF`, `#` comments, …) are skipped.
+//!
+//! A scan line is refused when `num_readings` is 0 or above
+//! [`super::MAX_BEAMS`], when a timestamp or pose is not finite, and on what every reader
+//! refuses (see [`super`]: a zero `angular_resolution`, a span beyond a full turn, …).
 
-use super::{RecordedScan, parse_count, parse_f64};
+use super::{MAX_BEAMS, RecordedScan, ScanFields, check_scan, parse_count, parse_f64};
 use crate::scan::{Pose2, Scan};
+
+/// What a `FLASER` line calls the fields every reader checks.
+const FLASER_FIELDS: ScanFields = ScanFields {
+    stamp: "ipc_timestamp",
+    angle_min: "angle_min",
+    angle_increment: "angle_increment",
+    range_min: "range_min",
+    range_max: "range_max",
+    ranges: "num_readings",
+};
+
+/// What a `ROBOTLASER1` line calls the fields every reader checks.
+const ROBOTLASER1_FIELDS: ScanFields = ScanFields {
+    stamp: "timestamp",
+    angle_min: "start_angle",
+    angle_increment: "angular_resolution",
+    range_min: "range_min",
+    range_max: "maximum_range",
+    ranges: "num_readings",
+};
 
 /// The FLASER "no return" boundary, metres: readings at or beyond it are no return.
 pub const FLASER_MAX_RANGE: f64 = 81.0;
@@ -25,17 +49,34 @@ pub const FLASER_MAX_RANGE: f64 = 81.0;
 pub fn parse_line(line: &str) -> Result<Option<RecordedScan>, String> {
     let mut tokens = line.split_whitespace();
     match tokens.next() {
-        Some("FLASER") => parse_flaser(tokens).map(Some),
+        Some("FLASER") => parse_flaser(&tokens.collect::<Vec<_>>()).map(Some),
         Some("ROBOTLASER1") => parse_robotlaser1(tokens).map(Some),
         _ => Ok(None),
     }
+}
+
+/// A count of readings, refused when above [`MAX_BEAMS`].
+fn readings<'a>(tokens: &mut impl Iterator<Item = &'a str>) -> Result<usize, String> {
+    let count = parse_count(tokens.next(), "num_readings")?;
+    if count > MAX_BEAMS {
+        return Err(format!(
+            "field `num_readings`: {count}, more than the limit of {MAX_BEAMS} beams per scan"
+        ));
+    }
+    Ok(count)
 }
 
 fn pose<'a>(tokens: &mut impl Iterator<Item = &'a str>, name: &str) -> Result<Pose2, String> {
     let x = parse_f64(tokens.next(), &format!("{name}_x"))?;
     let y = parse_f64(tokens.next(), &format!("{name}_y"))?;
     let theta = parse_f64(tokens.next(), &format!("{name}_theta"))?;
-    Ok(Pose2 { x, y, theta })
+    let pose = Pose2 { x, y, theta };
+    if !pose.is_finite() {
+        return Err(format!(
+            "fields `{name}_x {name}_y {name}_theta`: {x} {y} {theta} are not all finite"
+        ));
+    }
+    Ok(pose)
 }
 
 fn ranges<'a>(
@@ -59,8 +100,9 @@ fn ranges<'a>(
         .collect()
 }
 
-fn parse_flaser<'a>(mut tokens: impl Iterator<Item = &'a str>) -> Result<RecordedScan, String> {
-    let count = parse_count(tokens.next(), "num_readings")?;
+fn parse_flaser(fields: &[&str]) -> Result<RecordedScan, String> {
+    let mut tokens = fields.iter().copied();
+    let count = readings(&mut tokens)?;
     if count == 0 {
         return Err("field `num_readings`: 0".to_owned());
     }
@@ -73,17 +115,19 @@ fn parse_flaser<'a>(mut tokens: impl Iterator<Item = &'a str>) -> Result<Recorde
     } else {
         std::f64::consts::PI / count as f64
     };
+    let scan = Scan {
+        stamp,
+        angle_min: -std::f64::consts::FRAC_PI_2,
+        angle_increment: increment,
+        time_increment: 0.0,
+        range_min: 0.0,
+        range_max: FLASER_MAX_RANGE,
+        ranges,
+        odometry: Some(odometry),
+    };
+    check_scan(&scan, &FLASER_FIELDS)?;
     Ok(RecordedScan {
-        scan: Scan {
-            stamp,
-            angle_min: -std::f64::consts::FRAC_PI_2,
-            angle_increment: increment,
-            time_increment: 0.0,
-            range_min: 0.0,
-            range_max: FLASER_MAX_RANGE,
-            ranges,
-            odometry: Some(odometry),
-        },
+        scan,
         reference_pose: Some(laser),
     })
 }
@@ -98,7 +142,7 @@ fn parse_robotlaser1<'a>(
     let max_range = parse_f64(tokens.next(), "maximum_range")?;
     let _accuracy = parse_f64(tokens.next(), "accuracy")?;
     let _remission_mode = parse_count(tokens.next(), "remission_mode")?;
-    let count = parse_count(tokens.next(), "num_readings")?;
+    let count = readings(&mut tokens)?;
     if !start_angle.is_finite() || !resolution.is_finite() || max_range.is_nan() || max_range <= 0.0
     {
         return Err(format!(
@@ -122,17 +166,19 @@ fn parse_robotlaser1<'a>(
         parse_f64(tokens.next(), field)?;
     }
     let stamp = parse_f64(tokens.next(), "timestamp")?;
+    let scan = Scan {
+        stamp,
+        angle_min: start_angle,
+        angle_increment: resolution,
+        time_increment: 0.0,
+        range_min: 0.0,
+        range_max: max_range,
+        ranges,
+        odometry: Some(laser),
+    };
+    check_scan(&scan, &ROBOTLASER1_FIELDS)?;
     Ok(RecordedScan {
-        scan: Scan {
-            stamp,
-            angle_min: start_angle,
-            angle_increment: resolution,
-            time_increment: 0.0,
-            range_min: 0.0,
-            range_max: max_range,
-            ranges,
-            odometry: Some(laser),
-        },
+        scan,
         reference_pose: Some(laser),
     })
 }

@@ -3,11 +3,13 @@
 //! Keys: `stamp`, `angle_min`, `angle_increment`, `time_increment` (optional, default 0),
 //! `range_min`, `range_max` (seconds, radians, metres), `ranges` (metres, `null` = no
 //! return, read as `+inf` per REP 117), optional `odom` and `reference_pose`
-//! (`[x, y, theta]`). Unknown keys are ignored.
+//! (`[x, y, theta]`). Unknown keys are ignored. Scans are checked as [`super`] says (finite
+//! stamp and angles, a non-zero increment, `range_min` ≤ `range_max`, at most
+//! [`super::MAX_BEAMS`] beams over at most [`super::MAX_SPAN`]).
 
 use serde::Deserialize;
 
-use super::RecordedScan;
+use super::{ROS_FIELDS, RecordedScan, check_scan};
 use crate::scan::{Pose2, Scan};
 
 #[derive(Deserialize)]
@@ -29,15 +31,11 @@ struct JsonScan {
 /// Parses one JSON line.
 pub fn parse_line(line: &str) -> Result<RecordedScan, String> {
     let json: JsonScan = serde_json::from_str(line).map_err(|error| error.to_string())?;
-    for (field, value) in [
-        ("stamp", json.stamp),
-        ("angle_min", json.angle_min),
-        ("angle_increment", json.angle_increment),
-        ("time_increment", json.time_increment),
-    ] {
-        if !value.is_finite() {
-            return Err(format!("field `{field}`: {value} is not finite"));
-        }
+    if !json.time_increment.is_finite() {
+        return Err(format!(
+            "field `time_increment`: {} is not finite",
+            json.time_increment
+        ));
     }
     let to_pose = |field: &str, value: Option<[f64; 3]>| -> Result<Option<Pose2>, String> {
         match value {
@@ -48,21 +46,23 @@ pub fn parse_line(line: &str) -> Result<RecordedScan, String> {
             Some(value) => Err(format!("field `{field}`: {value:?} is not finite")),
         }
     };
+    let scan = Scan {
+        stamp: json.stamp,
+        angle_min: json.angle_min,
+        angle_increment: json.angle_increment,
+        time_increment: json.time_increment,
+        range_min: json.range_min,
+        range_max: json.range_max,
+        ranges: json
+            .ranges
+            .iter()
+            .map(|range| range.map_or(f32::INFINITY, |r| r as f32))
+            .collect(),
+        odometry: to_pose("odom", json.odom)?,
+    };
+    check_scan(&scan, &ROS_FIELDS)?;
     Ok(RecordedScan {
-        scan: Scan {
-            stamp: json.stamp,
-            angle_min: json.angle_min,
-            angle_increment: json.angle_increment,
-            time_increment: json.time_increment,
-            range_min: json.range_min,
-            range_max: json.range_max,
-            ranges: json
-                .ranges
-                .iter()
-                .map(|range| range.map_or(f32::INFINITY, |r| r as f32))
-                .collect(),
-            odometry: to_pose("odom", json.odom)?,
-        },
+        scan,
         reference_pose: to_pose("reference_pose", json.reference_pose)?,
     })
 }

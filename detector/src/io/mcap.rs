@@ -9,6 +9,8 @@
 //! (`tf2_msgs/msg/TFMessage`) give each scan its odometry: the pose of the scan's frame in
 //! the root of the transform tree ([`super::tf`]), a prior for `--prior odometry`. Scans
 //! carry no reference pose.
+//!
+//! Scans are checked as every reader checks them ([`super`]).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::fs::File;
@@ -21,7 +23,7 @@ use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader};
 
 use super::ros2::{LASER_SCAN_TYPE, LaserScanMsg};
 use super::tf::{TF_TYPE, TfTree, decode_tf};
-use super::{ReadError, RecordedScan};
+use super::{ROS_FIELDS, ReadError, RecordedScan, check_scan};
 use crate::scan::Scan;
 
 /// The topic read when none is given.
@@ -203,17 +205,20 @@ impl McapScanReader {
                 self.topic
             ))
         })?;
+        let scan = Scan {
+            stamp: msg.stamp.as_secs(),
+            angle_min: f64::from(msg.angle_min),
+            angle_increment: f64::from(msg.angle_increment),
+            time_increment: f64::from(msg.time_increment),
+            range_min: f64::from(msg.range_min),
+            range_max: f64::from(msg.range_max),
+            ranges: msg.ranges,
+            odometry: self.tf.root_from(&msg.frame_id, msg.stamp.as_secs()),
+        };
+        check_scan(&scan, &ROS_FIELDS)
+            .map_err(|e| self.error(format!("message {index} on {}: {e}", self.topic)))?;
         Ok(RecordedScan {
-            scan: Scan {
-                stamp: msg.stamp.as_secs(),
-                angle_min: f64::from(msg.angle_min),
-                angle_increment: f64::from(msg.angle_increment),
-                time_increment: f64::from(msg.time_increment),
-                range_min: f64::from(msg.range_min),
-                range_max: f64::from(msg.range_max),
-                ranges: msg.ranges,
-                odometry: self.tf.root_from(&msg.frame_id, msg.stamp.as_secs()),
-            },
+            scan,
             reference_pose: None,
         })
     }
@@ -344,7 +349,12 @@ mod tests {
 
     /// A bag with `/scan` (LaserScan), `/chatter` (another type), optionally a summary.
     fn bag(summary: bool) -> Vec<u8> {
-        let mut options = mcap::WriteOptions::new().profile("ros2");
+        let scans: Vec<LaserScanMsg> = (0..3).map(scan).collect();
+        bag_with(summary, mcap::WriteOptions::new().profile("ros2"), &scans)
+    }
+
+    fn bag_with(summary: bool, options: mcap::WriteOptions, scans: &[LaserScanMsg]) -> Vec<u8> {
+        let mut options = options;
         if !summary {
             options = options
                 .emit_summary_records(false)
@@ -363,7 +373,7 @@ mod tests {
         let chatter = w
             .add_channel(t, "/chatter", "cdr", &BTreeMap::new())
             .unwrap();
-        for i in 0..3u32 {
+        for (i, msg) in (0u32..).zip(scans) {
             let header = |channel_id| mcap::records::MessageHeader {
                 channel_id,
                 sequence: i,
@@ -372,7 +382,7 @@ mod tests {
             };
             w.write_to_known_channel(&header(chatter), &[0, 1, 0, 0, 1, 0, 0, 0, 0])
                 .unwrap();
-            w.write_to_known_channel(&header(scan_channel), &scan(i).encode())
+            w.write_to_known_channel(&header(scan_channel), &msg.encode())
                 .unwrap();
         }
         w.finish().unwrap();
@@ -430,6 +440,29 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("std_msgs/msg/String"), "{e}");
+    }
+
+    /// The checks of every reader: a scan with a zero increment, `range_min` above
+    /// `range_max`, or beams beyond a full turn is an error naming the message and field.
+    #[test]
+    fn scans_every_reader_refuses_are_refused_in_bags_too() {
+        type Spoil = fn(&mut LaserScanMsg);
+        let cases: [(&str, Spoil); 3] = [
+            ("angle_increment", |m| m.angle_increment = 0.0),
+            ("range_min", |m| m.range_min = 50.0),
+            ("full turn", |m| m.ranges = vec![1.0; 8]),
+        ];
+        for (k, (field, spoil)) in cases.into_iter().enumerate() {
+            let mut scans: Vec<LaserScanMsg> = (0..3).map(scan).collect();
+            spoil(&mut scans[1]);
+            let bytes = bag_with(true, mcap::WriteOptions::new().profile("ros2"), &scans);
+            let path = file(&format!("spoilt-{k}.mcap"), &bytes);
+            let results: Vec<_> = open_mcap(&path, DEFAULT_TOPIC).unwrap().collect();
+            assert_eq!(results.len(), 2, "{field}: {results:?}");
+            assert!(results[0].is_ok());
+            let e = results[1].as_ref().unwrap_err().to_string();
+            assert!(e.contains("message 1 on /scan") && e.contains(field), "{e}");
+        }
     }
 
     #[test]

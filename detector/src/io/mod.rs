@@ -12,6 +12,11 @@
 //! `.carmen`, each optionally `.gz`) or, failing that, from the first line; gzip is
 //! recognised by its magic bytes. Every error names the file and the line.
 //! [`open_recording`] also reads MCAP files (by their magic bytes), with a topic.
+//!
+//! Every reader refuses a scan whose stamp or `angle_min` is not finite, whose
+//! `angle_increment` is zero or not finite, whose `range_min` exceeds its `range_max`,
+//! with more than [`MAX_BEAMS`] beams, or whose beams span more than [`MAX_SPAN`] (a full
+//! turn, 2π, plus [`SPAN_TOLERANCE`]).
 
 pub mod carmen;
 pub mod cdr;
@@ -28,6 +33,79 @@ use std::io::{BufRead, BufReader};
 use std::path::Path;
 
 use crate::scan::{Pose2, Scan};
+
+/// The most beams one scan may have: 100,000 (a full turn at 0.0036°, far beyond any
+/// planar scanner). Readers refuse scans with more.
+pub const MAX_BEAMS: usize = 100_000;
+
+/// How far the beams of a scan may span beyond a full turn, radians (rounding of the
+/// increment, e.g. to `float32` in ROS messages).
+pub const SPAN_TOLERANCE: f64 = 1e-4;
+
+/// The widest angular span of a scan's beams (`|angle_increment| · (beams − 1)`),
+/// radians: a full turn plus [`SPAN_TOLERANCE`]. Readers refuse scans that span more.
+pub const MAX_SPAN: f64 = std::f64::consts::TAU + SPAN_TOLERANCE;
+
+/// What a recording format calls the fields [`check_scan`] checks, for its errors.
+pub(crate) struct ScanFields {
+    pub stamp: &'static str,
+    pub angle_min: &'static str,
+    pub angle_increment: &'static str,
+    pub range_min: &'static str,
+    pub range_max: &'static str,
+    pub ranges: &'static str,
+}
+
+/// The field names of ROS `LaserScan` (JSON lines, MCAP).
+pub(crate) const ROS_FIELDS: ScanFields = ScanFields {
+    stamp: "stamp",
+    angle_min: "angle_min",
+    angle_increment: "angle_increment",
+    range_min: "range_min",
+    range_max: "range_max",
+    ranges: "ranges",
+};
+
+/// Checks what every reader refuses (see the module documentation); the error names the
+/// field (as `fields` calls it) and its value.
+pub(crate) fn check_scan(scan: &Scan, fields: &ScanFields) -> Result<(), String> {
+    for (field, value) in [
+        (fields.stamp, scan.stamp),
+        (fields.angle_min, scan.angle_min),
+    ] {
+        if !value.is_finite() {
+            return Err(format!("field `{field}`: {value} is not finite"));
+        }
+    }
+    let increment = scan.angle_increment;
+    if !increment.is_finite() || increment == 0.0 {
+        return Err(format!(
+            "field `{}`: {increment} must be finite and not zero",
+            fields.angle_increment
+        ));
+    }
+    if scan.range_min > scan.range_max {
+        return Err(format!(
+            "field `{}`: {} is above `{}` {}: no range could be valid",
+            fields.range_min, scan.range_min, fields.range_max, scan.range_max
+        ));
+    }
+    let beams = scan.ranges.len();
+    if beams > MAX_BEAMS {
+        return Err(format!(
+            "field `{}`: {beams} beams, more than the limit of {MAX_BEAMS} per scan",
+            fields.ranges
+        ));
+    }
+    let span = increment.abs() * beams.saturating_sub(1) as f64;
+    if span > MAX_SPAN {
+        return Err(format!(
+            "field `{}`: {beams} beams at `{}` {increment} span {span} rad, more than a full turn (2π + {SPAN_TOLERANCE} rad)",
+            fields.ranges, fields.angle_increment
+        ));
+    }
+    Ok(())
+}
 
 /// A scan read from a recording, with the recording's reference pose when it has one.
 #[derive(Clone, Debug, PartialEq)]
