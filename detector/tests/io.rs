@@ -62,7 +62,10 @@ fn malformed_carmen_lines_are_rejected_naming_the_line_and_field() {
     );
     let (line, message) = parse_error(read_str("FLASER 3 1.0 2.0\n", "test.log", None));
     assert_eq!(line, 1);
-    assert!(message.contains("range[2]"), "{message}");
+    assert!(
+        message.contains("num_readings") && message.contains("3 fields after FLASER"),
+        "{message}"
+    );
     let scans = read_str(
         &format!("{good}\nODOM 0 0 0 0 0 0 1 h 1\n{good}\n"),
         "test.log",
@@ -116,6 +119,43 @@ fn json_scan(angle_increment: &str, range_min: f64, range_max: f64, beams: usize
         r#"{{"stamp": 1.0, "angle_min": -1.5, "angle_increment": {angle_increment}, "range_min": {range_min}, "range_max": {range_max}, "ranges": [{}]}}"#,
         vec!["1.0"; beams].join(", ")
     )
+}
+
+/// Regression: a FLASER count one short of its ranges shifted the pose into the stamp.
+#[test]
+fn a_flaser_count_that_does_not_match_its_fields_is_refused() {
+    assert_eq!(
+        read_str(&flaser(180, 180, "7.5"), "t.log", None).unwrap()[0]
+            .scan
+            .stamp,
+        7.5
+    );
+    for count in [179, 181] {
+        let text = format!(
+            "{}\n{}\n",
+            flaser(180, 180, "7.5"),
+            flaser(count, 180, "8.5")
+        );
+        let error = read_str(&text, "t.log", None).unwrap_err().to_string();
+        assert!(error.starts_with("t.log:2: "), "{error}");
+        assert!(
+            error.contains(&format!("`num_readings`: {count}"))
+                && error.contains("180 range fields"),
+            "{error}"
+        );
+    }
+    // ROBOTLASER1: nothing may follow `timestamp host logger_timestamp`.
+    let robot = "ROBOTLASER1 0 -1.5708 3.1416 0.0175 80.0 0.01 0 2 1.5 80.0 0 1 2 0.5 1 2 0.5 0 0 0 0 0 33.0 host 33.0";
+    assert!(read_str(robot, "r.log", Some(Format::Carmen)).is_ok());
+    let (_, message) = parse_error(read_str(
+        &format!("{robot} 34.0"),
+        "r.log",
+        Some(Format::Carmen),
+    ));
+    assert!(
+        message.contains("`num_readings` 2") && message.contains("3 fields follow"),
+        "{message}"
+    );
 }
 
 /// Regression: CARMEN stamps of `inf` or `nan` gave scans without a stamp; JSON lines

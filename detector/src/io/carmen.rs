@@ -15,12 +15,18 @@
 //!
 //! Other messages (`ODOM`, `PARAM`, `NEFF`, `#` comments, …) are skipped.
 //!
-//! A scan line is refused when `num_readings` is 0 or above
+//! A scan line is refused when its count does not match its fields (a `FLASER` line has
+//! exactly `num_readings` + 10 fields after the tag, a `ROBOTLASER1` line ends right after
+//! `timestamp host logger_timestamp`), when `num_readings` is 0 or above
 //! [`super::MAX_BEAMS`], when a timestamp or pose is not finite, and on what every reader
 //! refuses (see [`super`]: a zero `angular_resolution`, a span beyond a full turn, …).
 
 use super::{MAX_BEAMS, RecordedScan, ScanFields, check_scan, parse_count, parse_f64};
 use crate::scan::{Pose2, Scan};
+
+/// The fields of a `FLASER` line besides its ranges: `num_readings`, the laser pose and the
+/// odometry (6), `ipc_timestamp`, `ipc_hostname`, `logger_timestamp`.
+const FLASER_OTHER_FIELDS: usize = 10;
 
 /// What a `FLASER` line calls the fields every reader checks.
 const FLASER_FIELDS: ScanFields = ScanFields {
@@ -106,6 +112,17 @@ fn parse_flaser(fields: &[&str]) -> Result<RecordedScan, String> {
     if count == 0 {
         return Err("field `num_readings`: 0".to_owned());
     }
+    let found = fields.len();
+    if Some(found) != count.checked_add(FLASER_OTHER_FIELDS) {
+        let ranges = match found.checked_sub(FLASER_OTHER_FIELDS) {
+            Some(ranges) => format!("{ranges} range fields"),
+            None => "fewer fields than the pose and timestamps alone need".to_owned(),
+        };
+        return Err(format!(
+            "field `num_readings`: {count}, but the line has {ranges} ({found} fields after FLASER, where {count} readings make {})",
+            count.saturating_add(FLASER_OTHER_FIELDS)
+        ));
+    }
     let ranges = ranges(&mut tokens, count, FLASER_MAX_RANGE)?;
     let laser = pose(&mut tokens, "laser")?;
     let odometry = pose(&mut tokens, "odom")?;
@@ -166,6 +183,12 @@ fn parse_robotlaser1<'a>(
         parse_f64(tokens.next(), field)?;
     }
     let stamp = parse_f64(tokens.next(), "timestamp")?;
+    let trailing = tokens.count();
+    if trailing != 2 {
+        return Err(format!(
+            "fields `num_readings` {count} and `num_remissions` {remissions} do not match the line: {trailing} fields follow `timestamp`, where `host logger_timestamp` are 2"
+        ));
+    }
     let scan = Scan {
         stamp,
         angle_min: start_angle,
