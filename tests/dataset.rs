@@ -717,6 +717,76 @@ fn detect_refuses_a_scan_of_a_million_beams() {
     assert!(!out.exists());
 }
 
+/// Regression: `detect` on an MCAP file with a corrupt chunk CRC exited 0. A byte of a
+/// range flipped inside an uncompressed chunk: exit 2 naming the file and the bad CRC,
+/// no output directory.
+#[test]
+fn detect_refuses_a_bag_with_a_bad_chunk_crc() {
+    use detector::io::ros2::{LASER_SCAN_TYPE, LaserScanMsg, Time, laser_scan_schema};
+    let d = scratch("detect_bad_crc");
+    let msg = |i: u32| LaserScanMsg {
+        stamp: Time {
+            sec: 1,
+            nanosec: i * 1_000_000,
+        },
+        frame_id: "laser".into(),
+        angle_min: -1.0,
+        angle_max: 1.0,
+        angle_increment: 0.5,
+        time_increment: 0.0,
+        scan_time: 0.1,
+        range_min: 0.1,
+        range_max: 30.0,
+        ranges: vec![1.0, 2.0, 3.0 + i as f32, 4.0, 5.0],
+        intensities: vec![],
+    };
+    let mut w = mcap::WriteOptions::new()
+        .profile("ros2")
+        .compression(None)
+        .create(std::io::Cursor::new(Vec::new()))
+        .unwrap();
+    let schema = w
+        .add_schema(LASER_SCAN_TYPE, "ros2msg", laser_scan_schema().as_bytes())
+        .unwrap();
+    let channel = w
+        .add_channel(schema, "/scan", "cdr", &BTreeMap::new())
+        .unwrap();
+    for i in 0..3u32 {
+        let header = mcap::records::MessageHeader {
+            channel_id: channel,
+            sequence: i,
+            log_time: u64::from(i),
+            publish_time: u64::from(i),
+        };
+        w.write_to_known_channel(&header, &msg(i).encode()).unwrap();
+    }
+    w.finish().unwrap();
+    let mut bytes = w.into_inner().into_inner();
+    let good = d.join("good.mcap");
+    std::fs::write(&good, &bytes).unwrap();
+    let o = detect(&good, &d.join("out-good"));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let encoded = msg(1).encode();
+    let at = bytes
+        .windows(encoded.len())
+        .position(|w| w == encoded.as_slice())
+        .expect("the message is stored uncompressed");
+    // The top byte of message 1's ranges[2] (before ranges[3..5] and the empty intensities):
+    // 4.0 becomes 16.0, and the file still decodes.
+    bytes[at + encoded.len() - 4 - 8 - 1] ^= 0x01;
+    let bad = d.join("bad.mcap");
+    std::fs::write(&bad, &bytes).unwrap();
+    let out = d.join("out-bad");
+    let o = detect(&bad, &out);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains(&bad.display().to_string()) && stderr.contains("Chunk CRC failed"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+}
+
 /// Bags urbanscan did not write: `mcap-ros2-support` writes LaserScan messages (the
 /// definition as ROS 2 ships it) on `/front/scan`, interleaved with `std_msgs/String` on
 /// `/chatter` and transforms on `/tf` and `/tf_static`, zstd-compressed and uncompressed

@@ -10,7 +10,9 @@
 //! the root of the transform tree ([`super::tf`]), a prior for `--prior odometry`. Scans
 //! carry no reference pose.
 //!
-//! Scans are checked as every reader checks them ([`super`]).
+//! Every CRC the file carries (chunks, data section, summary) is checked: a chunk whose
+//! CRC does not match is refused before any of its messages is read. Scans are checked as
+//! every reader checks them ([`super`]).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::fs::File;
@@ -18,7 +20,7 @@ use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
 use mcap::records::Record;
-use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader};
+use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader};
 
 use super::ros2::{LASER_SCAN_TYPE, LaserScanMsg};
@@ -94,7 +96,7 @@ pub fn open_mcap(path: impl AsRef<Path>, topic: &str) -> Result<McapScanReader, 
     file.seek(SeekFrom::Start(0)).map_err(io_error)?;
     Ok(McapScanReader {
         file,
-        reader: LinearReader::new(),
+        reader: LinearReader::new_with_options(checked_reading()),
         name,
         topic: topic.to_owned(),
         schemas: BTreeMap::new(),
@@ -105,6 +107,15 @@ pub fn open_mcap(path: impl AsRef<Path>, topic: &str) -> Result<McapScanReader, 
         messages: 0,
         done: false,
     })
+}
+
+/// How the stream is read: every CRC the file has is checked (a CRC of 0 means none was
+/// written), a chunk's before any of its messages is used.
+fn checked_reading() -> LinearReaderOptions {
+    LinearReaderOptions::default()
+        .with_prevalidate_chunk_crcs(true)
+        .with_validate_data_section_crc(true)
+        .with_validate_summary_section_crc(true)
 }
 
 /// Topic → schema name of every channel in the file's summary; `None` when the file has no
@@ -167,9 +178,17 @@ impl McapScanReader {
         let event = match self.reader.next_event()? {
             Ok(event) => event,
             Err(e) => {
+                let message = match e {
+                    mcap::McapError::BadChunkCrc { .. }
+                    | mcap::McapError::BadDataCrc { .. }
+                    | mcap::McapError::BadSummaryCrc { .. } => {
+                        format!("{e}: the file is damaged")
+                    }
+                    e => e.to_string(),
+                };
                 return Some(Err(ReadError::Mcap {
                     path: self.name.clone(),
-                    message: e.to_string(),
+                    message,
                 }));
             }
         };
@@ -440,6 +459,31 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("std_msgs/msg/String"), "{e}");
+    }
+
+    /// A byte flipped inside a chunk (a range of the second scan, so the file still
+    /// decodes) is caught by the chunk's CRC before any of its scans is given back.
+    #[test]
+    fn a_chunk_with_a_bad_crc_is_refused() {
+        let options = mcap::WriteOptions::new().profile("ros2").compression(None);
+        let scans: Vec<LaserScanMsg> = (0..3).map(scan).collect();
+        let mut bytes = bag_with(true, options, &scans);
+        let good = file("crc-good.mcap", &bytes);
+        assert_eq!(open_mcap(&good, DEFAULT_TOPIC).unwrap().count(), 3);
+        let encoded = scan(1).encode();
+        let at = bytes
+            .windows(encoded.len())
+            .position(|w| w == encoded.as_slice())
+            .expect("the message is stored uncompressed");
+        bytes[at + encoded.len() - 9] ^= 0x40;
+        let bad = file("crc-bad.mcap", &bytes);
+        let results: Vec<_> = open_mcap(&bad, DEFAULT_TOPIC).unwrap().collect();
+        assert_eq!(results.len(), 1, "{results:?}");
+        let e = results[0].as_ref().unwrap_err().to_string();
+        assert!(
+            e.contains("crc-bad.mcap") && e.contains("Chunk CRC failed") && e.contains("damaged"),
+            "{e}"
+        );
     }
 
     /// The checks of every reader: a scan with a zero increment, `range_min` above
