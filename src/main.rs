@@ -1271,7 +1271,10 @@ fn detect_cmd(
             Prior::Odometry => InitialGuess::Odometry,
         };
     }
-    let reader = detector::io::open_recording(input, topic)?;
+    let mut reader = detector::io::open_recording(input, topic)?.peekable();
+    if reader.peek().is_none() {
+        bail!("no scans in {}", input.display());
+    }
     let staging = urbanscan::output::StagingDir::new(out)?;
     let path = staging.path("detections.jsonl");
     let file = std::fs::File::create(&path)

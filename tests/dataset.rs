@@ -690,6 +690,33 @@ fn detect(input: &Path, out: &Path) -> std::process::Output {
         .unwrap()
 }
 
+/// Regression: `detect` on a recording without scans exited 0 with an empty
+/// detections.jsonl. Now: exit 2, "no scans in FILE", no output directory.
+#[test]
+fn detect_refuses_a_recording_without_scans_and_writes_nothing() {
+    let d = scratch("detect_empty");
+    for (name, text) in [
+        ("empty.jsonl", ""),
+        ("blank.jsonl", "\n\n"),
+        (
+            "comments.log",
+            "# no scans\nPARAM x 1\nODOM 0 0 0 0 0 0 1 h 1\n",
+        ),
+    ] {
+        let log = d.join(name);
+        std::fs::write(&log, text).unwrap();
+        let out = d.join(format!("out-{name}"));
+        let o = detect(&log, &out);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}: {stderr}");
+        assert!(
+            stderr.contains(&format!("no scans in {}", log.display())),
+            "{stderr}"
+        );
+        assert!(!out.exists(), "{name}");
+    }
+}
+
 /// Regression: a JSON-lines scan of 10⁶ beams at 1° (a 17,453 rad span) was accepted and
 /// `detect` never finished. Now refused at once, naming the file, line and limit.
 #[test]
