@@ -252,6 +252,18 @@ impl DatasetOptions {
                 "must be positive and finite".into(),
             ));
         }
+        if let Some(d) = self.duration
+            && d > sim::scenario::MAX_DURATION
+        {
+            return Err(DatasetError::invalid(
+                "--duration",
+                &d.to_string(),
+                format!(
+                    "must be at most {} s (24 h of simulated time)",
+                    sim::scenario::MAX_DURATION
+                ),
+            ));
+        }
         match &self.source {
             Source::Generator { seeds, blocks, .. } => {
                 if let Some((key, value)) = self.params.iter().next() {

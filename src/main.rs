@@ -806,6 +806,14 @@ fn sim_options(seed: Option<u64>, duration: Option<f64>) -> Result<sim::SimOptio
     {
         bail!("--duration must be a positive number of seconds, got {d}");
     }
+    if let Some(d) = duration
+        && d > sim::scenario::MAX_DURATION
+    {
+        bail!(
+            "--duration must be at most {} s (24 h of simulated time), got {d}",
+            sim::scenario::MAX_DURATION
+        );
+    }
     Ok(sim::SimOptions { seed, duration })
 }
 

@@ -122,3 +122,49 @@ fn syntax_error_names_file_line_and_column() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("bad.ron:3:"), "{err}");
 }
+
+/// Regression: `duration: 1e12` passed `check`, and `simulate` (also with `--duration
+/// 1e12`) ran forever. At most 24 h of simulated time: refused naming the file, line and
+/// field, or the option, before anything is written.
+#[test]
+fn durations_beyond_24_hours_are_refused() {
+    let d = scratch("huge_duration");
+    let huge = d.join("huge.ron");
+    let text = std::fs::read_to_string(data("small-street.ron")).unwrap();
+    assert!(text.contains("    duration: 3.0,"));
+    std::fs::write(&huge, text.replace("duration: 3.0,", "duration: 1e12,")).unwrap();
+    let o = run(&["check", huge.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("huge.ron:5: duration: must be at most 86400 s"),
+        "{err}"
+    );
+    let out = d.join("out");
+    let o = run(&[
+        "simulate",
+        huge.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!out.exists());
+    for duration in ["1e12", "86400.5"] {
+        let o = run(&[
+            "simulate",
+            data("small-street.ron").to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--duration",
+            duration,
+        ]);
+        assert_eq!(o.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("--duration must be at most 86400 s")
+                && err.contains(&duration.parse::<f64>().unwrap().to_string()),
+            "{err}"
+        );
+        assert!(!out.exists());
+    }
+}

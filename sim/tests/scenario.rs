@@ -129,6 +129,22 @@ fn non_positive_or_nan_duration() {
     }
 }
 
+/// Regression: `duration: 1e12` passed, and the simulation then ran forever.
+#[test]
+fn duration_beyond_the_maximum() {
+    let mut s = minimal();
+    s.duration = scenario::MAX_DURATION;
+    assert!(scenario::validate(&s, "x").is_ok());
+    for duration in [scenario::MAX_DURATION + 1.0, 1e12, f64::INFINITY] {
+        s.duration = duration;
+        let message = only_issue_at(&errors(&s), "duration");
+        assert!(message.contains(&duration.to_string()), "{message}");
+        if duration.is_finite() {
+            assert!(message.contains("at most 86400 s"), "{message}");
+        }
+    }
+}
+
 #[test]
 fn route_problems() {
     let mut s = minimal();

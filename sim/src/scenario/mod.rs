@@ -27,6 +27,10 @@ use crate::geometry::Vec2;
 use crate::sensor::SensorConfig;
 
 /// A complete scenario: world, agents, ego vehicle and sensor.
+/// The longest simulated duration a scenario (or `--duration`) may ask for, seconds: 24 h
+/// of simulated time (at 75 scans/s, 6.5 million scans).
+pub const MAX_DURATION: f64 = 86_400.0;
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
@@ -35,7 +39,7 @@ pub struct Scenario {
     /// What the scenario is for (free text).
     #[serde(default)]
     pub description: String,
-    /// Simulated duration, seconds (> 0).
+    /// Simulated duration, seconds (> 0, at most [`MAX_DURATION`]).
     pub duration: f64,
     /// Seed of every random draw (sensor noise, dropouts); the command line may override it.
     #[serde(default)]

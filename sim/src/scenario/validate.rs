@@ -6,7 +6,7 @@
 //! same and also gives each problem the line of its field in the scenario's text.
 //!
 //! What is checked:
-//! - `duration` positive; `physics.rate_hz` positive; `truth.moving_speed_threshold`
+//! - `duration` positive and at most [`MAX_DURATION`] (24 h); `physics.rate_hz` positive; `truth.moving_speed_threshold`
 //!   finite and not negative;
 //! - every route (agents and ego): at least two finite waypoints; speeds finite and not
 //!   negative, one per segment for `PerSegment` (the closing segment of a looping route
@@ -29,7 +29,7 @@ use std::fmt;
 use super::source_lines::SourceLines;
 use super::{
     AGENT_CLASSES, Agent, Behaviour, BehaviourConfig, Building, Expectation, Footprint, Furniture,
-    Motion, Parked, Scenario, Shape, SpeedProfile, TrafficLight, Trigger,
+    MAX_DURATION, Motion, Parked, Scenario, Shape, SpeedProfile, TrafficLight, Trigger,
 };
 use crate::agents::traffic::start_pose;
 use crate::agents::{Path, Trajectory};
@@ -132,6 +132,14 @@ fn check(scenario: &Scenario) -> Vec<Issue> {
             "duration",
             format!(
                 "must be a positive number of seconds, got {}",
+                scenario.duration
+            ),
+        );
+    } else if scenario.duration > MAX_DURATION {
+        issues.push(
+            "duration",
+            format!(
+                "must be at most {MAX_DURATION} s (24 h of simulated time), got {}",
                 scenario.duration
             ),
         );
