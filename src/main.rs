@@ -42,10 +42,10 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
         /// Simulated duration, seconds (overrides the scenario's).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         duration: Option<f64>,
         /// Seed (overrides the scenario's).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         seed: Option<u64>,
         /// Set a scenario parameter (`$name` in the file): KEY=VALUE, repeatable.
         #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -59,10 +59,10 @@ enum Command {
         #[arg(long, default_value = "urbanscan-out")]
         out: PathBuf,
         /// Seed (overrides the scenario's).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         seed: Option<u64>,
         /// Simulated duration, seconds (overrides the scenario's).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         duration: Option<f64>,
         /// Detector configuration: a RON file (any subset of the settings), or a preset: `paper` (the paper's pipeline) or `default`.
         #[arg(long)]
@@ -83,10 +83,10 @@ enum Command {
         #[arg(long)]
         junit: Option<PathBuf>,
         /// Seed (overrides the scenarios').
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         seed: Option<u64>,
         /// Simulated duration, seconds (overrides the scenarios').
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         duration: Option<f64>,
         /// Detector configuration: a RON file, or a preset: `paper` (the paper's pipeline) or `default`.
         #[arg(long)]
@@ -107,7 +107,7 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
         /// Simulated duration, seconds (overrides the scenarios').
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         duration: Option<f64>,
         /// Detector configuration: a RON file, or a preset: `paper` (the paper's pipeline) or `default`.
         #[arg(long)]
@@ -159,10 +159,10 @@ enum Command {
         #[arg(long)]
         scan_rate: Option<String>,
         /// Seeds per cell: the template's seed and the N - 1 after it.
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, allow_negative_numbers = true, default_value_t = 1)]
         seeds: u64,
         /// Simulated duration of each run, seconds (overrides the template's).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         duration: Option<f64>,
         /// Set another template parameter: KEY=VALUE, repeatable.
         #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -227,7 +227,7 @@ enum Command {
         #[arg(long, default_value = "train=0.8,val=0.1,test=0.1", value_parser = parse_dataset_split)]
         split: urbanscan::dataset::Split,
         /// Simulated duration of every scenario, seconds (overrides the scenarios').
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         duration: Option<f64>,
         /// Set a parameter of the scenario files (`$name` in them): KEY=VALUE, repeatable.
         #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -238,7 +238,7 @@ enum Command {
     /// options, same file.
     Generate {
         /// Seed of the city (and of the scenario).
-        #[arg(long, default_value_t = 0)]
+        #[arg(long, allow_negative_numbers = true, default_value_t = 0)]
         seed: u64,
         /// Blocks as WxH (1 to 30 each).
         #[arg(long, default_value = "4x4", value_parser = parse_blocks)]
@@ -269,7 +269,7 @@ enum Command {
         #[arg(long, default_value = "medium")]
         traffic: sim::osm::TrafficLevel,
         /// Seed of the traffic and parking draws (and the scenario's seed).
-        #[arg(long, default_value_t = 0)]
+        #[arg(long, allow_negative_numbers = true, default_value_t = 0)]
         seed: u64,
         /// Do not park cars along residential streets.
         #[arg(long)]

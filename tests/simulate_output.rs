@@ -168,3 +168,43 @@ fn durations_beyond_24_hours_are_refused() {
         assert!(!out.exists());
     }
 }
+
+/// Regression: `--duration -5` and `--seed -1` were taken for options ("unexpected
+/// argument '-5' found"); they reach the checks that name the option, as `--duration=-5`
+/// does.
+#[test]
+fn negative_numbers_reach_the_option_checks() {
+    let d = scratch("negative_numbers");
+    let out = d.join("out");
+    let street = data("small-street.ron");
+    for args in [["--duration", "-5"], ["--duration=-5", ""]] {
+        let mut all = vec!["simulate", street.to_str().unwrap(), "--out"];
+        all.push(out.to_str().unwrap());
+        all.extend(args.iter().filter(|a| !a.is_empty()));
+        let o = run(&all);
+        assert_eq!(o.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("--duration must be a positive number of seconds, got -5"),
+            "{err}"
+        );
+        assert!(!out.exists());
+    }
+    for command in ["simulate", "run"] {
+        let o = run(&[
+            command,
+            street.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--seed",
+            "-1",
+        ]);
+        assert_eq!(o.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("'-1'") && err.contains("--seed") && !err.contains("unexpected argument"),
+            "{err}"
+        );
+        assert!(!out.exists());
+    }
+}
