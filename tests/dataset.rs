@@ -679,6 +679,141 @@ fn detect_reads_an_mcap_bag_from_the_command_line() {
     assert!(!missing.exists());
 }
 
+/// Runs `urbanscan detect --input INPUT --out OUT`.
+fn detect(input: &Path, out: &Path) -> std::process::Output {
+    urbanscan()
+        .args(["detect", "--input"])
+        .arg(input)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
+/// Regression: `detect` on a recording without scans exited 0 with an empty
+/// detections.jsonl. Now: exit 2, "no scans in FILE", no output directory.
+#[test]
+fn detect_refuses_a_recording_without_scans_and_writes_nothing() {
+    let d = scratch("detect_empty");
+    for (name, text) in [
+        ("empty.jsonl", ""),
+        ("blank.jsonl", "\n\n"),
+        (
+            "comments.log",
+            "# no scans\nPARAM x 1\nODOM 0 0 0 0 0 0 1 h 1\n",
+        ),
+    ] {
+        let log = d.join(name);
+        std::fs::write(&log, text).unwrap();
+        let out = d.join(format!("out-{name}"));
+        let o = detect(&log, &out);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}: {stderr}");
+        assert!(
+            stderr.contains(&format!("no scans in {}", log.display())),
+            "{stderr}"
+        );
+        assert!(!out.exists(), "{name}");
+    }
+}
+
+/// Regression: a JSON-lines scan of 10⁶ beams at 1° (a 17,453 rad span) was accepted and
+/// `detect` never finished. Now refused at once, naming the file, line and limit.
+#[test]
+fn detect_refuses_a_scan_of_a_million_beams() {
+    let d = scratch("detect_huge_scan");
+    let beams = |n: usize| vec!["1.0"; n].join(",");
+    let line = |n: usize| {
+        format!(
+            r#"{{"stamp": 1.0, "angle_min": 0.0, "angle_increment": 0.017453292519943295, "range_min": 0.0, "range_max": 80.0, "ranges": [{}]}}"#,
+            beams(n)
+        )
+    };
+    let log = d.join("huge.jsonl");
+    std::fs::write(&log, format!("{}\n{}\n", line(180), line(1_000_000))).unwrap();
+    let out = d.join("out");
+    let o = detect(&log, &out);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains(&format!("{}:2:", log.display()))
+            && stderr.contains("1000000 beams")
+            && stderr.contains("100000"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+}
+
+/// Regression: `detect` on an MCAP file with a corrupt chunk CRC exited 0. A byte of a
+/// range flipped inside an uncompressed chunk: exit 2 naming the file and the bad CRC,
+/// no output directory.
+#[test]
+fn detect_refuses_a_bag_with_a_bad_chunk_crc() {
+    use detector::io::ros2::{LASER_SCAN_TYPE, LaserScanMsg, Time, laser_scan_schema};
+    let d = scratch("detect_bad_crc");
+    let msg = |i: u32| LaserScanMsg {
+        stamp: Time {
+            sec: 1,
+            nanosec: i * 1_000_000,
+        },
+        frame_id: "laser".into(),
+        angle_min: -1.0,
+        angle_max: 1.0,
+        angle_increment: 0.5,
+        time_increment: 0.0,
+        scan_time: 0.1,
+        range_min: 0.1,
+        range_max: 30.0,
+        ranges: vec![1.0, 2.0, 3.0 + i as f32, 4.0, 5.0],
+        intensities: vec![],
+    };
+    let mut w = mcap::WriteOptions::new()
+        .profile("ros2")
+        .compression(None)
+        .create(std::io::Cursor::new(Vec::new()))
+        .unwrap();
+    let schema = w
+        .add_schema(LASER_SCAN_TYPE, "ros2msg", laser_scan_schema().as_bytes())
+        .unwrap();
+    let channel = w
+        .add_channel(schema, "/scan", "cdr", &BTreeMap::new())
+        .unwrap();
+    for i in 0..3u32 {
+        let header = mcap::records::MessageHeader {
+            channel_id: channel,
+            sequence: i,
+            log_time: u64::from(i),
+            publish_time: u64::from(i),
+        };
+        w.write_to_known_channel(&header, &msg(i).encode()).unwrap();
+    }
+    w.finish().unwrap();
+    let mut bytes = w.into_inner().into_inner();
+    let good = d.join("good.mcap");
+    std::fs::write(&good, &bytes).unwrap();
+    let o = detect(&good, &d.join("out-good"));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let encoded = msg(1).encode();
+    let at = bytes
+        .windows(encoded.len())
+        .position(|w| w == encoded.as_slice())
+        .expect("the message is stored uncompressed");
+    // The top byte of message 1's ranges[2] (before ranges[3..5] and the empty intensities):
+    // 4.0 becomes 16.0, and the file still decodes.
+    bytes[at + encoded.len() - 4 - 8 - 1] ^= 0x01;
+    let bad = d.join("bad.mcap");
+    std::fs::write(&bad, &bytes).unwrap();
+    let out = d.join("out-bad");
+    let o = detect(&bad, &out);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains(&bad.display().to_string()) && stderr.contains("Chunk CRC failed"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+}
+
 /// Bags urbanscan did not write: `mcap-ros2-support` writes LaserScan messages (the
 /// definition as ROS 2 ships it) on `/front/scan`, interleaved with `std_msgs/String` on
 /// `/chatter` and transforms on `/tf` and `/tf_static`, zstd-compressed and uncompressed

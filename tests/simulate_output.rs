@@ -122,3 +122,89 @@ fn syntax_error_names_file_line_and_column() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("bad.ron:3:"), "{err}");
 }
+
+/// Regression: `duration: 1e12` passed `check`, and `simulate` (also with `--duration
+/// 1e12`) ran forever. At most 24 h of simulated time: refused naming the file, line and
+/// field, or the option, before anything is written.
+#[test]
+fn durations_beyond_24_hours_are_refused() {
+    let d = scratch("huge_duration");
+    let huge = d.join("huge.ron");
+    let text = std::fs::read_to_string(data("small-street.ron")).unwrap();
+    assert!(text.contains("    duration: 3.0,"));
+    std::fs::write(&huge, text.replace("duration: 3.0,", "duration: 1e12,")).unwrap();
+    let o = run(&["check", huge.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("huge.ron:5: duration: must be at most 86400 s"),
+        "{err}"
+    );
+    let out = d.join("out");
+    let o = run(&[
+        "simulate",
+        huge.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!out.exists());
+    for duration in ["1e12", "86400.5"] {
+        let o = run(&[
+            "simulate",
+            data("small-street.ron").to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--duration",
+            duration,
+        ]);
+        assert_eq!(o.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("--duration must be at most 86400 s")
+                && err.contains(&duration.parse::<f64>().unwrap().to_string()),
+            "{err}"
+        );
+        assert!(!out.exists());
+    }
+}
+
+/// Regression: `--duration -5` and `--seed -1` were taken for options ("unexpected
+/// argument '-5' found"); they reach the checks that name the option, as `--duration=-5`
+/// does.
+#[test]
+fn negative_numbers_reach_the_option_checks() {
+    let d = scratch("negative_numbers");
+    let out = d.join("out");
+    let street = data("small-street.ron");
+    for args in [["--duration", "-5"], ["--duration=-5", ""]] {
+        let mut all = vec!["simulate", street.to_str().unwrap(), "--out"];
+        all.push(out.to_str().unwrap());
+        all.extend(args.iter().filter(|a| !a.is_empty()));
+        let o = run(&all);
+        assert_eq!(o.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("--duration must be a positive number of seconds, got -5"),
+            "{err}"
+        );
+        assert!(!out.exists());
+    }
+    for command in ["simulate", "run"] {
+        let o = run(&[
+            command,
+            street.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--seed",
+            "-1",
+        ]);
+        assert_eq!(o.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("'-1'") && err.contains("--seed") && !err.contains("unexpected argument"),
+            "{err}"
+        );
+        assert!(!out.exists());
+    }
+}

@@ -9,6 +9,10 @@
 //! (`tf2_msgs/msg/TFMessage`) give each scan its odometry: the pose of the scan's frame in
 //! the root of the transform tree ([`super::tf`]), a prior for `--prior odometry`. Scans
 //! carry no reference pose.
+//!
+//! Every CRC the file carries (chunks, data section, summary) is checked: a chunk whose
+//! CRC does not match is refused before any of its messages is read. Scans are checked as
+//! every reader checks them ([`super`]).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::fs::File;
@@ -16,12 +20,12 @@ use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
 use mcap::records::Record;
-use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader};
+use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader};
 
 use super::ros2::{LASER_SCAN_TYPE, LaserScanMsg};
 use super::tf::{TF_TYPE, TfTree, decode_tf};
-use super::{ReadError, RecordedScan};
+use super::{ROS_FIELDS, ReadError, RecordedScan, check_scan};
 use crate::scan::Scan;
 
 /// The topic read when none is given.
@@ -92,7 +96,7 @@ pub fn open_mcap(path: impl AsRef<Path>, topic: &str) -> Result<McapScanReader, 
     file.seek(SeekFrom::Start(0)).map_err(io_error)?;
     Ok(McapScanReader {
         file,
-        reader: LinearReader::new(),
+        reader: LinearReader::new_with_options(checked_reading()),
         name,
         topic: topic.to_owned(),
         schemas: BTreeMap::new(),
@@ -103,6 +107,15 @@ pub fn open_mcap(path: impl AsRef<Path>, topic: &str) -> Result<McapScanReader, 
         messages: 0,
         done: false,
     })
+}
+
+/// How the stream is read: every CRC the file has is checked (a CRC of 0 means none was
+/// written), a chunk's before any of its messages is used.
+fn checked_reading() -> LinearReaderOptions {
+    LinearReaderOptions::default()
+        .with_prevalidate_chunk_crcs(true)
+        .with_validate_data_section_crc(true)
+        .with_validate_summary_section_crc(true)
 }
 
 /// Topic → schema name of every channel in the file's summary; `None` when the file has no
@@ -165,9 +178,17 @@ impl McapScanReader {
         let event = match self.reader.next_event()? {
             Ok(event) => event,
             Err(e) => {
+                let message = match e {
+                    mcap::McapError::BadChunkCrc { .. }
+                    | mcap::McapError::BadDataCrc { .. }
+                    | mcap::McapError::BadSummaryCrc { .. } => {
+                        format!("{e}: the file is damaged")
+                    }
+                    e => e.to_string(),
+                };
                 return Some(Err(ReadError::Mcap {
                     path: self.name.clone(),
-                    message: e.to_string(),
+                    message,
                 }));
             }
         };
@@ -203,17 +224,20 @@ impl McapScanReader {
                 self.topic
             ))
         })?;
+        let scan = Scan {
+            stamp: msg.stamp.as_secs(),
+            angle_min: f64::from(msg.angle_min),
+            angle_increment: f64::from(msg.angle_increment),
+            time_increment: f64::from(msg.time_increment),
+            range_min: f64::from(msg.range_min),
+            range_max: f64::from(msg.range_max),
+            ranges: msg.ranges,
+            odometry: self.tf.root_from(&msg.frame_id, msg.stamp.as_secs()),
+        };
+        check_scan(&scan, &ROS_FIELDS)
+            .map_err(|e| self.error(format!("message {index} on {}: {e}", self.topic)))?;
         Ok(RecordedScan {
-            scan: Scan {
-                stamp: msg.stamp.as_secs(),
-                angle_min: f64::from(msg.angle_min),
-                angle_increment: f64::from(msg.angle_increment),
-                time_increment: f64::from(msg.time_increment),
-                range_min: f64::from(msg.range_min),
-                range_max: f64::from(msg.range_max),
-                ranges: msg.ranges,
-                odometry: self.tf.root_from(&msg.frame_id, msg.stamp.as_secs()),
-            },
+            scan,
             reference_pose: None,
         })
     }
@@ -344,7 +368,12 @@ mod tests {
 
     /// A bag with `/scan` (LaserScan), `/chatter` (another type), optionally a summary.
     fn bag(summary: bool) -> Vec<u8> {
-        let mut options = mcap::WriteOptions::new().profile("ros2");
+        let scans: Vec<LaserScanMsg> = (0..3).map(scan).collect();
+        bag_with(summary, mcap::WriteOptions::new().profile("ros2"), &scans)
+    }
+
+    fn bag_with(summary: bool, options: mcap::WriteOptions, scans: &[LaserScanMsg]) -> Vec<u8> {
+        let mut options = options;
         if !summary {
             options = options
                 .emit_summary_records(false)
@@ -363,7 +392,7 @@ mod tests {
         let chatter = w
             .add_channel(t, "/chatter", "cdr", &BTreeMap::new())
             .unwrap();
-        for i in 0..3u32 {
+        for (i, msg) in (0u32..).zip(scans) {
             let header = |channel_id| mcap::records::MessageHeader {
                 channel_id,
                 sequence: i,
@@ -372,7 +401,7 @@ mod tests {
             };
             w.write_to_known_channel(&header(chatter), &[0, 1, 0, 0, 1, 0, 0, 0, 0])
                 .unwrap();
-            w.write_to_known_channel(&header(scan_channel), &scan(i).encode())
+            w.write_to_known_channel(&header(scan_channel), &msg.encode())
                 .unwrap();
         }
         w.finish().unwrap();
@@ -430,6 +459,54 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("std_msgs/msg/String"), "{e}");
+    }
+
+    /// A byte flipped inside a chunk (a range of the second scan, so the file still
+    /// decodes) is caught by the chunk's CRC before any of its scans is given back.
+    #[test]
+    fn a_chunk_with_a_bad_crc_is_refused() {
+        let options = mcap::WriteOptions::new().profile("ros2").compression(None);
+        let scans: Vec<LaserScanMsg> = (0..3).map(scan).collect();
+        let mut bytes = bag_with(true, options, &scans);
+        let good = file("crc-good.mcap", &bytes);
+        assert_eq!(open_mcap(&good, DEFAULT_TOPIC).unwrap().count(), 3);
+        let encoded = scan(1).encode();
+        let at = bytes
+            .windows(encoded.len())
+            .position(|w| w == encoded.as_slice())
+            .expect("the message is stored uncompressed");
+        bytes[at + encoded.len() - 9] ^= 0x40;
+        let bad = file("crc-bad.mcap", &bytes);
+        let results: Vec<_> = open_mcap(&bad, DEFAULT_TOPIC).unwrap().collect();
+        assert_eq!(results.len(), 1, "{results:?}");
+        let e = results[0].as_ref().unwrap_err().to_string();
+        assert!(
+            e.contains("crc-bad.mcap") && e.contains("Chunk CRC failed") && e.contains("damaged"),
+            "{e}"
+        );
+    }
+
+    /// The checks of every reader: a scan with a zero increment, `range_min` above
+    /// `range_max`, or beams beyond a full turn is an error naming the message and field.
+    #[test]
+    fn scans_every_reader_refuses_are_refused_in_bags_too() {
+        type Spoil = fn(&mut LaserScanMsg);
+        let cases: [(&str, Spoil); 3] = [
+            ("angle_increment", |m| m.angle_increment = 0.0),
+            ("range_min", |m| m.range_min = 50.0),
+            ("full turn", |m| m.ranges = vec![1.0; 8]),
+        ];
+        for (k, (field, spoil)) in cases.into_iter().enumerate() {
+            let mut scans: Vec<LaserScanMsg> = (0..3).map(scan).collect();
+            spoil(&mut scans[1]);
+            let bytes = bag_with(true, mcap::WriteOptions::new().profile("ros2"), &scans);
+            let path = file(&format!("spoilt-{k}.mcap"), &bytes);
+            let results: Vec<_> = open_mcap(&path, DEFAULT_TOPIC).unwrap().collect();
+            assert_eq!(results.len(), 2, "{field}: {results:?}");
+            assert!(results[0].is_ok());
+            let e = results[1].as_ref().unwrap_err().to_string();
+            assert!(e.contains("message 1 on /scan") && e.contains(field), "{e}");
+        }
     }
 
     #[test]
