@@ -26,11 +26,11 @@ use serde::{Deserialize, Serialize};
 use crate::geometry::Vec2;
 use crate::sensor::SensorConfig;
 
-/// A complete scenario: world, agents, ego vehicle and sensor.
 /// The longest simulated duration a scenario (or `--duration`) may ask for, seconds: 24 h
 /// of simulated time (at 75 scans/s, 6.5 million scans).
 pub const MAX_DURATION: f64 = 86_400.0;
 
+/// A complete scenario: world, agents, ego vehicle and sensor.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
