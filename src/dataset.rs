@@ -244,25 +244,9 @@ impl DatasetOptions {
             ));
         }
         if let Some(d) = self.duration
-            && !(d.is_finite() && d > 0.0)
+            && let Some(problem) = sim::scenario::duration_problem(d)
         {
-            return Err(DatasetError::invalid(
-                "--duration",
-                &d.to_string(),
-                "must be positive and finite".into(),
-            ));
-        }
-        if let Some(d) = self.duration
-            && d > sim::scenario::MAX_DURATION
-        {
-            return Err(DatasetError::invalid(
-                "--duration",
-                &d.to_string(),
-                format!(
-                    "must be at most {} s (24 h of simulated time)",
-                    sim::scenario::MAX_DURATION
-                ),
-            ));
+            return Err(DatasetError::invalid("--duration", &d.to_string(), problem));
         }
         match &self.source {
             Source::Generator { seeds, blocks, .. } => {

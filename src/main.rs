@@ -802,17 +802,9 @@ fn progress_bar(total: u64) -> ProgressBar {
 
 fn sim_options(seed: Option<u64>, duration: Option<f64>) -> Result<sim::SimOptions> {
     if let Some(d) = duration
-        && !(d.is_finite() && d > 0.0)
+        && let Some(problem) = sim::scenario::duration_problem(d)
     {
-        bail!("--duration must be a positive number of seconds, got {d}");
-    }
-    if let Some(d) = duration
-        && d > sim::scenario::MAX_DURATION
-    {
-        bail!(
-            "--duration must be at most {} s (24 h of simulated time), got {d}",
-            sim::scenario::MAX_DURATION
-        );
+        bail!("--duration {problem}, got {d}");
     }
     Ok(sim::SimOptions { seed, duration })
 }

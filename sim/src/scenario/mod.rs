@@ -30,6 +30,28 @@ use crate::sensor::SensorConfig;
 /// of simulated time (at 75 scans/s, 6.5 million scans).
 pub const MAX_DURATION: f64 = 86_400.0;
 
+/// What is wrong with `duration` as a simulated duration (positive, finite, at most
+/// [`MAX_DURATION`]), the rule it breaks as the end of a message naming the field; `None`
+/// when it is valid.
+///
+/// ```
+/// use sim::scenario::duration_problem;
+/// assert_eq!(duration_problem(30.0), None);
+/// assert_eq!(duration_problem(-5.0).as_deref(), Some("must be a positive number of seconds"));
+/// assert!(duration_problem(1e12).is_some_and(|m| m.starts_with("must be at most 86400 s")));
+/// ```
+pub fn duration_problem(duration: f64) -> Option<String> {
+    if !(duration.is_finite() && duration > 0.0) {
+        Some("must be a positive number of seconds".to_owned())
+    } else if duration > MAX_DURATION {
+        Some(format!(
+            "must be at most {MAX_DURATION} s (24 h of simulated time)"
+        ))
+    } else {
+        None
+    }
+}
+
 /// A complete scenario: world, agents, ego vehicle and sensor.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -29,7 +29,7 @@ use std::fmt;
 use super::source_lines::SourceLines;
 use super::{
     AGENT_CLASSES, Agent, Behaviour, BehaviourConfig, Building, Expectation, Footprint, Furniture,
-    MAX_DURATION, Motion, Parked, Scenario, Shape, SpeedProfile, TrafficLight, Trigger,
+    Motion, Parked, Scenario, Shape, SpeedProfile, TrafficLight, Trigger, duration_problem,
 };
 use crate::agents::traffic::start_pose;
 use crate::agents::{Path, Trajectory};
@@ -127,22 +127,8 @@ pub fn validate_source(
 /// Collects the problems of a scenario, in the order of its fields.
 fn check(scenario: &Scenario) -> Vec<Issue> {
     let mut issues = Issues::default();
-    if !(scenario.duration.is_finite() && scenario.duration > 0.0) {
-        issues.push(
-            "duration",
-            format!(
-                "must be a positive number of seconds, got {}",
-                scenario.duration
-            ),
-        );
-    } else if scenario.duration > MAX_DURATION {
-        issues.push(
-            "duration",
-            format!(
-                "must be at most {MAX_DURATION} s (24 h of simulated time), got {}",
-                scenario.duration
-            ),
-        );
+    if let Some(problem) = duration_problem(scenario.duration) {
+        issues.push("duration", format!("{problem}, got {}", scenario.duration));
     }
     check_sensor(&scenario.sensor, &mut issues);
 
