@@ -133,6 +133,10 @@ impl DetectorConfig {
                     max_scans: 6,
                 },
                 deskew: false,
+                consensus: ConsensusConfig {
+                    enabled: false,
+                    ..ConsensusConfig::default()
+                },
             },
             noise: NoiseConfig {
                 range_sigma: 0.01,
@@ -348,22 +352,23 @@ pub struct RegistrationConfig {
     /// global alignment and, when still implausible, reported as not converged). Default
     /// on; the paper preset has it off.
     pub failure: FailureConfig,
-    /// Moving-object rejection (off by default): the returns of the clusters a frame
-    /// labels dynamic (confirmed moving tracks, so only with tracking) whose speed over
-    /// ground is at least `exclude_min_speed` are left out of the scan when it becomes the
-    /// reference of the next registration. A vehicle driving ahead at the ego's speed
-    /// otherwise pulls the estimated motion towards its own along a street whose facades
-    /// leave the forward direction weakly constrained.
+    /// Moving-object rejection: the returns of the clusters a frame labels dynamic
+    /// (confirmed moving tracks, so only with tracking) whose speed over ground is at
+    /// least `exclude_min_speed` are left out of the scan when it becomes the reference of
+    /// the next registration. A vehicle driving ahead at the ego's speed otherwise pulls
+    /// the estimated motion towards its own along a street whose facades leave the
+    /// forward direction weakly constrained.
     ///
-    /// Measured (`urbanscan run`, probabilistic AUC, off → on with `exclude_min_speed` 0):
-    /// `cyclists-overtaking` 0.889 → 0.974, `stop-and-go` 0.887 → 0.921, `head-on-cyclist`
-    /// 0.869 → 0.889, the default street 0.957 → 0.961 (FPR 3.4 → 1.8 %, registration p95
-    /// 0.046 → 0.009 m), `bus-passing` p95 0.238 → 0.014 m; but `pacing-walkers` 0.745 →
-    /// 0.472 and `fast-boulevard` 0.841 → 0.717, and the mean over the 15 scenarios falls
-    /// (0.913 → 0.897). Where registration is already biased, static objects appear to move
-    /// and leaving them out lets the bias feed itself; and it only acts once a track is
-    /// confirmed, while a vehicle that appears close ahead biases registration from its
-    /// second scan. Hence off; the paper preset has it off too.
+    /// Alone it did not pay: where registration is already biased, static objects appear
+    /// to move and leaving them out lets the bias feed itself (the mean AUC over the 15
+    /// scenarios fell from 0.913 to 0.897). With the object consensus (`consensus`), which
+    /// removes that bias, it does. Measured (`urbanscan run`, probabilistic AUC, consensus
+    /// on, rejection off → on): `stop-and-go` 0.879 → 0.922 (registration median 0.211 →
+    /// 0.010 m: a queue of cars moving together no longer outvotes the street), the
+    /// default street 0.954 → 0.956 (p95 0.040 → 0.009 m), `featureless-road` median
+    /// 0.020 → 0.001 m; `campus` 0.894 → 0.885, `head-on-cyclist` 0.930 → 0.923,
+    /// `tree-boulevard` 0.964 → 0.957; the mean 0.944 → 0.946. Default on; the paper
+    /// preset has it off.
     pub exclude_moving: bool,
     /// The smallest speed over ground of a dynamic track whose returns are left out of the
     /// reference, m/s. Default 2 (faster than a walker): a biased registration makes
@@ -382,6 +387,62 @@ pub struct RegistrationConfig {
     /// 20 %: the free-space and visibility tests still cast the raw rays); the speed sweep's
     /// cells flip between good and bad registration either way. The paper preset: off.
     pub deskew: bool,
+    /// Object consensus ([`crate::consensus`]): after ICP, the correction most segments
+    /// of the scan agree on replaces the one most returns agree on, and directions fewer
+    /// than `min_objects` segments constrain keep the prior. Default on; the paper preset
+    /// has it off.
+    ///
+    /// Measured (`urbanscan run` on the 15 scenarios, probabilistic AUC, off → on):
+    /// `fast-boulevard` 0.827 → 0.962, `featureless-road` 0.857 → 0.978 (registration
+    /// median 0.223 → 0.020 m), `cyclists-overtaking` 0.903 → 0.973, `bus-passing` 0.983 →
+    /// 0.986 (p95 0.238 → 0.009 m), `parked-occlusion` 0.956 → 0.964; `campus` 0.901 →
+    /// 0.892, `head-on-cyclist` 0.912 → 0.903, `stop-and-go` 0.893 → 0.880 (a queue of
+    /// cars moving together outvotes the few static objects along the street); the mean
+    /// 0.920 → 0.941.
+    pub consensus: ConsensusConfig,
+}
+
+/// Object consensus on each registration ([`crate::consensus`]). Beyond the paper.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ConsensusConfig {
+    /// Use it.
+    pub enabled: bool,
+    /// A segment agrees with a correction when they differ by at most this along each of
+    /// the segment's informative directions, metres.
+    pub tolerance: f64,
+    /// Pairs a segment needs to vote.
+    pub min_pairs: usize,
+    /// Smallest eigenvalue of a segment's `Σ n nᵀ` along a direction it votes on (about
+    /// the number of pairs whose normal points that way).
+    pub min_information: f64,
+    /// Supporters a correction needs beyond those of no correction.
+    pub min_advantage: usize,
+    /// With a trusted prior (constant velocity or odometry), a direction of translation
+    /// fewer objects than this constrain (the eigenvalue of `Σ u uᵀ` over the segments'
+    /// informative directions) keeps the prior's component: one car ahead is not evidence
+    /// enough to change the ego's speed. 0 turns this off.
+    pub min_objects: f64,
+    /// Consecutive returns farther apart than this start a new segment, metres (at least).
+    pub segment_distance: f64,
+    /// The segmentation distance's growth with range (its value is the larger of
+    /// `segment_distance` and this times the range).
+    pub segment_range_factor: f64,
+}
+
+impl Default for ConsensusConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            tolerance: 0.05,
+            min_pairs: 3,
+            min_information: 2.0,
+            min_advantage: 2,
+            min_objects: 1.9,
+            segment_distance: 0.3,
+            segment_range_factor: 0.03,
+        }
+    }
 }
 
 /// Scan-to-keyframe registration (off by default). Each scan is registered against a
@@ -449,10 +510,11 @@ impl Default for RegistrationConfig {
             degeneracy_relative_threshold: 0.0,
             global_alignment: GlobalAlignmentConfig::default(),
             failure: FailureConfig::default(),
-            exclude_moving: false,
+            exclude_moving: true,
             exclude_min_speed: 2.0,
             keyframe: KeyframeConfig::default(),
             deskew: false,
+            consensus: ConsensusConfig::default(),
         }
     }
 }
@@ -1186,6 +1248,21 @@ impl DetectorConfig {
             self.registration.exclude_min_speed,
         )?;
         non_negative("registration.keyframe.rotation", keyframe.rotation)?;
+        let consensus = &self.registration.consensus;
+        positive("registration.consensus.tolerance", consensus.tolerance)?;
+        positive(
+            "registration.consensus.min_information",
+            consensus.min_information,
+        )?;
+        non_negative("registration.consensus.min_objects", consensus.min_objects)?;
+        non_negative(
+            "registration.consensus.segment_distance",
+            consensus.segment_distance,
+        )?;
+        non_negative(
+            "registration.consensus.segment_range_factor",
+            consensus.segment_range_factor,
+        )?;
         at_least_one(
             "registration.keyframe.max_scans",
             keyframe.max_scans as usize,

@@ -53,6 +53,7 @@ pub mod align;
 pub mod assignment;
 pub mod associate;
 pub mod config;
+pub mod consensus;
 pub mod freespace;
 pub mod gate;
 pub mod gaussian;

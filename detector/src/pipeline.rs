@@ -34,7 +34,7 @@ use crate::gate;
 use crate::gaussian::{Gaussian2, mixture_moments, return_covariance};
 use crate::integrate::{BufferedScan, MergedPoints, ScanBuffer, WindowClusters, structure_size};
 use crate::occlude::pair_occlusion_probabilities;
-use crate::register::{ReferenceScan, register_with_prior};
+use crate::register::{ReferenceScan, register_with_hold};
 use crate::result::{Association, Cluster, Label, Registration, TrackState};
 use crate::scan::{Pose2, ScanReturn};
 use crate::segment::{Breakpoint, adaptive_clusters, euclidean_clusters};
@@ -55,6 +55,8 @@ pub struct Detector {
     /// Whether the last registration failed (with failure detection enabled): the next
     /// one then starts without a velocity prior (global alignment).
     lost: bool,
+    /// The last motion registered from a trusted prior (kept through a failure).
+    last_good_motion: Option<Pose2>,
     /// The scan the next one is registered against ([`crate::config::KeyframeConfig`]).
     keyframe: Option<Keyframe>,
     /// The previous scan's stamp (for de-skewing), seconds.
@@ -149,6 +151,7 @@ impl Detector {
             world_from_sensor: Pose2::IDENTITY,
             free_space: FreeSpace::default(),
             lost: false,
+            last_good_motion: None,
             keyframe: None,
             last_stamp: None,
         }
@@ -177,6 +180,7 @@ impl Detector {
         self.tracker.reset();
         self.free_space.reset();
         self.lost = false;
+        self.last_good_motion = None;
         self.keyframe = None;
         self.last_stamp = None;
     }
@@ -236,11 +240,23 @@ impl Detector {
                 // consecutive registration.
                 let keyframe_from_previous = (keyframe.keyframe_from_previous != Pose2::IDENTITY)
                     .then_some(keyframe.keyframe_from_previous);
-                let registration = register_with_prior(
+                let initial = keyframe_from_previous.map_or(guess, |k| k.compose(&guess));
+                // Along directions too few objects constrain, the registration keeps the
+                // trusted guess, or without one (a re-acquisition) the last motion
+                // registered from a trusted prior: a corridor says nothing of the speed
+                // along it.
+                let hold = if spread.is_finite() {
+                    Some(initial)
+                } else {
+                    self.last_good_motion
+                        .map(|m| keyframe_from_previous.map_or(m, |k| k.compose(&m)))
+                };
+                let registration = register_with_hold(
                     &keyframe.reference,
                     &points,
-                    keyframe_from_previous.map_or(guess, |k| k.compose(&guess)),
+                    initial,
                     spread,
+                    hold,
                     &config.registration,
                 )
                 .map(|mut registration| {
@@ -258,6 +274,7 @@ impl Detector {
                     || config.registration.initial_guess == InitialGuess::Odometry;
                 if predicted && !self.lost && registration.is_some_and(|r| r.converged) {
                     self.prior_error.record(&guess, &motion);
+                    self.last_good_motion = Some(motion);
                 }
                 if config.registration.failure.enabled {
                     self.lost = !registration.is_some_and(|r| r.converged);

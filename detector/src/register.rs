@@ -65,6 +65,7 @@ use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
 use crate::align::{LikelihoodGrid, align, sample_points, sample_points_by_normal};
 use crate::config::{CoarseSearchConfig, GlobalAlignmentConfig, IcpMethod, RegistrationConfig};
+use crate::consensus;
 use crate::result::Registration;
 use crate::scan::{Pose2, wrap_angle};
 use crate::spatial::PointTree;
@@ -227,6 +228,8 @@ fn fit_normals(
 /// or point-to-line distance for the point-to-line method).
 #[derive(Clone, Copy)]
 struct Pair {
+    /// Index of the current point.
+    current: usize,
     current_in_reference: [f64; 2],
     reference: usize,
     distance: f64,
@@ -265,6 +268,24 @@ pub fn register_with_prior(
     prior_spread: f64,
     config: &RegistrationConfig,
 ) -> Option<Registration> {
+    let hold = (prior_spread.is_finite() && initial.is_finite()).then_some(initial);
+    register_with_hold(reference, current, initial, prior_spread, hold, config)
+}
+
+/// [`register_with_prior`] with the motion the object consensus keeps along directions
+/// too few objects constrain ([`crate::config::ConsensusConfig::min_objects`]), `hold`:
+/// [`register_with_prior`] passes the initial guess when it is trusted (a finite
+/// `prior_spread`) and nothing otherwise; after a failure the pipeline passes the last
+/// motion registered from a trusted prior, so that a re-acquisition in a corridor does not
+/// take an arbitrary speed along it.
+pub fn register_with_hold(
+    reference: &ReferenceScan,
+    current: &[[f64; 2]],
+    initial: Pose2,
+    prior_spread: f64,
+    hold: Option<Pose2>,
+    config: &RegistrationConfig,
+) -> Option<Registration> {
     let gate_start = if prior_spread.is_finite() {
         prior_spread.clamp(
             config.min_correspondence_distance,
@@ -289,12 +310,13 @@ pub fn register_with_prior(
     } else {
         Pose2::IDENTITY
     };
+    let prior = hold.filter(Pose2::is_finite);
     if config.coarse_search.enabled {
         estimate = coarse_search(reference, &current, estimate, &config.coarse_search);
     }
     let global = &config.global_alignment;
     if !global.enabled {
-        let mut registration = icp(
+        let solved = icp(
             reference,
             &current,
             estimate,
@@ -302,10 +324,16 @@ pub fn register_with_prior(
             prior_spread,
             config,
         );
+        let mut registration = solved.registration;
         if config.failure.enabled {
             registration.converged &= plausible(&registration, config);
         }
-        return Some(registration);
+        return Some(hold_weak_directions(
+            registration,
+            solved.support,
+            prior,
+            config,
+        ));
     }
     // The grid and the current scan's samples are only built when an alignment or a
     // correlative score is needed (a minority of pairs).
@@ -334,7 +362,7 @@ pub fn register_with_prior(
     // Global alignment around `centre`, refined by ICP.
     let acquire = |centre: Pose2| {
         let alignment = align(reference.grid()?, samples(), centre, global)?;
-        let mut registration = icp(
+        let mut solved = icp(
             reference,
             &current,
             alignment.previous_from_current,
@@ -342,19 +370,19 @@ pub fn register_with_prior(
             prior_spread,
             config,
         );
-        registration.global_alignment = true;
-        Some(registration)
+        solved.registration.global_alignment = true;
+        Some(solved)
     };
     // Only evaluated once an alignment exists, so the grid is there (0 otherwise).
-    let score = |registration: &Registration| {
+    let score = |solved: &Solved| {
         reference.grid().map_or(0, |grid| {
-            grid.score(samples(), &registration.previous_from_current)
+            grid.score(samples(), &solved.registration.previous_from_current)
         })
     };
     let no_prior = !prior_spread.is_finite();
     let mut best = if no_prior { acquire(estimate) } else { None };
     let mut best = match best.take() {
-        Some(registration) => registration,
+        Some(solved) => solved,
         None => icp(
             reference,
             &current,
@@ -364,11 +392,15 @@ pub fn register_with_prior(
             config,
         ),
     };
-    let suspicious = !best.converged
-        || !plausible(&best, config)
-        || best.inlier_fraction < config.failure.verify_inlier_fraction
-        || (!no_prior && jumped(&estimate, &best.previous_from_current, prior_spread, config));
-    if config.failure.enabled && suspicious {
+    let suspicious = |best: &Registration| {
+        !best.converged
+            || !plausible(best, config)
+            || best.inlier_fraction < config.failure.verify_inlier_fraction
+            || (!no_prior && jumped(&estimate, &best.previous_from_current, prior_spread, config))
+    };
+    let mut reacquired = false;
+    if config.failure.enabled && suspicious(&best.registration) {
+        reacquired = true;
         // Re-acquire: around the prior, and around no motion (the prior may be wrong).
         let mut best_score = score(&best);
         let mut centres = vec![estimate];
@@ -383,8 +415,9 @@ pub fn register_with_prior(
             }
             if let Some(candidate) = acquire(centre) {
                 let candidate_score = score(&candidate);
-                let candidate_ok = candidate.converged && plausible(&candidate, config);
-                let best_ok = best.converged && plausible(&best, config);
+                let candidate_ok =
+                    candidate.registration.converged && plausible(&candidate.registration, config);
+                let best_ok = best.registration.converged && plausible(&best.registration, config);
                 // The correlative score is flat along unconstrained directions (a street):
                 // an alternative replaces a plausible estimate from the prior only when
                 // clearly better.
@@ -402,10 +435,59 @@ pub fn register_with_prior(
             }
         }
     }
+    let mut registration = best.registration;
     if config.failure.enabled {
-        best.converged &= plausible(&best, config);
+        registration.converged &= plausible(&registration, config);
     }
-    Some(best)
+    // After a re-acquisition the held motion must still agree with the estimate in
+    // rotation (which the geometry nearly always constrains): a prior found wrong by a
+    // large turn is not kept along any direction.
+    let prior = prior.filter(|prior| {
+        !reacquired
+            || wrap_angle(registration.previous_from_current.theta - prior.theta).abs()
+                <= HOLD_MAX_ROTATION
+    });
+    Some(hold_weak_directions(
+        registration,
+        best.support,
+        prior,
+        config,
+    ))
+}
+
+/// Largest rotation between a re-acquired estimate and the motion held along weakly
+/// constrained directions, radians (5°).
+const HOLD_MAX_ROTATION: f64 = 5.0 * std::f64::consts::PI / 180.0;
+
+/// Keeps `prior`'s translation along the directions fewer than
+/// [`crate::config::ConsensusConfig::min_objects`] objects support (`support`, the
+/// supporters' object information of [`crate::consensus::Ballot::object_information`]).
+fn hold_weak_directions(
+    mut registration: Registration,
+    support: Option<[f64; 3]>,
+    prior: Option<Pose2>,
+    config: &RegistrationConfig,
+) -> Registration {
+    let (Some(support), Some(prior)) = (support, prior) else {
+        return registration;
+    };
+    let estimate = registration.previous_from_current;
+    let mut deviation = [estimate.x - prior.x, estimate.y - prior.y];
+    for (lambda, u) in consensus::eigen(support) {
+        if lambda < config.consensus.min_objects {
+            let along = u[0] * deviation[0] + u[1] * deviation[1];
+            deviation = [deviation[0] - along * u[0], deviation[1] - along * u[1]];
+        }
+    }
+    let held = Pose2::new(
+        prior.x + deviation[0],
+        prior.y + deviation[1],
+        estimate.theta,
+    );
+    if held.is_finite() {
+        registration.previous_from_current = held;
+    }
+    registration
 }
 
 /// Whether a registration is plausible: enough inliers, a small residual, and a motion a
@@ -433,7 +515,14 @@ fn jumped(guess: &Pose2, estimate: &Pose2, prior_spread: f64, config: &Registrat
     distance > prior_spread + config.failure.jump_margin
 }
 
-/// ICP from `initial` (see the module documentation).
+/// A registration and, with the object consensus, its supporters' object information.
+struct Solved {
+    registration: Registration,
+    support: Option<[f64; 3]>,
+}
+
+/// ICP from `initial` (see the module documentation), then the object consensus
+/// ([`crate::consensus`]) when enabled.
 fn icp(
     reference: &ReferenceScan,
     current: &[[f64; 2]],
@@ -441,7 +530,91 @@ fn icp(
     gate_start: f64,
     prior_spread: f64,
     config: &RegistrationConfig,
-) -> Registration {
+) -> Solved {
+    let (registration, candidates) = icp_pairs(
+        reference,
+        current,
+        initial,
+        gate_start,
+        prior_spread,
+        config,
+    );
+    if !config.consensus.enabled {
+        return Solved {
+            registration,
+            support: None,
+        };
+    }
+    let segments = consensus::segment_ids(current, &config.consensus);
+    let count = segments.last().map_or(0, |last| last + 1);
+    let rows: Vec<consensus::Row> = candidates
+        .iter()
+        .filter_map(|pair| {
+            let a = reference.points.get(pair.reference)?;
+            Some(consensus::Row {
+                segment: *segments.get(pair.current)?,
+                residual: [
+                    pair.current_in_reference[0] - a[0],
+                    pair.current_in_reference[1] - a[1],
+                ],
+                normal: match config.method {
+                    IcpMethod::PointToLine => {
+                        reference.normals.get(pair.reference).copied().flatten()
+                    }
+                    IcpMethod::PointToPoint => None,
+                },
+            })
+        })
+        .collect();
+    let ballot = consensus::Ballot::new(&rows, count, &config.consensus);
+    let Some(verdict) = ballot.vote() else {
+        return Solved {
+            registration,
+            support: Some(ballot.object_information([0.0, 0.0])),
+        };
+    };
+    let support = Some(ballot.object_information(verdict.correction));
+    // ICP again from the corrected estimate, on the supporters' returns, with a tight gate.
+    let kept: Vec<[f64; 2]> = current
+        .iter()
+        .zip(&segments)
+        .filter(|(_, segment)| verdict.consistent.get(**segment).copied().unwrap_or(true))
+        .map(|(point, _)| *point)
+        .collect();
+    let [dx, dy] = verdict.correction;
+    let corrected = Pose2::new(dx, dy, 0.0).compose(&registration.previous_from_current);
+    if kept.len() < config.min_correspondences.max(3) || !corrected.is_finite() {
+        return Solved {
+            registration,
+            support,
+        };
+    }
+    let (mut refined, _) = icp_pairs(
+        reference,
+        &kept,
+        corrected,
+        config.consensus.tolerance,
+        prior_spread,
+        config,
+    );
+    // The inlier fraction stays relative to the whole scan.
+    refined.inlier_fraction *= kept.len() as f64 / current.len().max(1) as f64;
+    refined.iterations = refined.iterations.saturating_add(registration.iterations);
+    Solved {
+        registration: refined,
+        support,
+    }
+}
+
+/// ICP from `initial`; also returns the last iteration's pairs before the outlier gate.
+fn icp_pairs(
+    reference: &ReferenceScan,
+    current: &[[f64; 2]],
+    initial: Pose2,
+    gate_start: f64,
+    prior_spread: f64,
+    config: &RegistrationConfig,
+) -> (Registration, Vec<Pair>) {
     let min_pairs = config.min_correspondences.max(3);
     let mut estimate = initial;
     let mut pairs: Vec<Pair> = Vec::with_capacity(current.len());
@@ -450,10 +623,11 @@ fn icp(
     let mut iterations = 0u32;
     let mut statistics = InlierStatistics::default();
     let mut kept: Vec<Pair> = Vec::new();
+    let mut candidates: Vec<Pair> = Vec::new();
     while iterations < config.max_iterations {
         iterations += 1;
         pairs.clear();
-        for point in current {
+        for (current_index, point) in current.iter().enumerate() {
             let mapped = estimate.transform_point(*point);
             if let Some((index, distance_sq)) = reference.tree.nearest(&mapped) {
                 let distance = distance_sq.sqrt();
@@ -476,6 +650,7 @@ fn icp(
                         _ => distance,
                     };
                     pairs.push(Pair {
+                        current: current_index,
                         current_in_reference: mapped,
                         reference: index,
                         distance: error,
@@ -485,6 +660,9 @@ fn icp(
         }
         let (gate, final_gate) =
             adaptive_gate(&pairs, &mut distances, config, gate_start, iterations);
+        if config.consensus.enabled {
+            candidates.clone_from(&pairs);
+        }
         pairs.retain(|pair| pair.distance <= gate);
         // Whether the gate's schedule still matters: some kept pair would fail the fully
         // tightened gate.
@@ -519,7 +697,7 @@ fn icp(
         }
     }
     let uncertainty = Uncertainty::of(&kept, reference, config, prior_spread);
-    Registration {
+    let registration = Registration {
         previous_from_current: estimate,
         rmse: statistics.rmse,
         iterations,
@@ -530,7 +708,8 @@ fn icp(
         degenerate: uncertainty.degenerate_direction.is_some(),
         degenerate_direction: uncertainty.degenerate_direction,
         global_alignment: false,
-    }
+    };
+    (registration, candidates)
 }
 
 /// The eigenvalue below which a direction counts as unconstrained, for `pairs` pairs.

@@ -336,3 +336,79 @@ fn normal_space_sampling_keeps_the_few_returns_across_the_street() {
     let even = sample_points(&points, &config);
     assert!(even.iter().filter(|p| p[1] == 1.0).count() <= 1);
 }
+
+/// A street, a car 15 m ahead in the next lane that moves with the ego between the two
+/// scans (so it stands still in the sensor frame), and, optionally, square posts along the
+/// kerb, which stand still in the world. The ego moves 0.30 m forward.
+fn street_with_car_pacing_the_ego(posts: bool) -> (Vec<[f64; 2]>, Vec<[f64; 2]>, Pose2) {
+    let truth = Pose2::new(0.30, 0.0, 0.0);
+    let mut statics = street(4.0, -200.0, 200.0);
+    if posts {
+        for x in [5.0, 8.0, 11.0, 14.0, 17.0] {
+            statics.extend(common::synthetic::box_segments([x, 2.5], [0.4, 0.4]));
+        }
+    }
+    let scene = |ego_x: f64| {
+        let mut world = statics.clone();
+        world.extend(common::synthetic::box_segments(
+            [ego_x + 15.0, -2.8],
+            [4.5, 1.8],
+        ));
+        cast_scan(Pose2::new(ego_x, 0.3, 0.0), &world, 361, 80.0, 0.0)
+    };
+    (points_of(&scene(0.0)), points_of(&scene(truth.x)), truth)
+}
+
+#[test]
+fn a_car_pacing_the_ego_in_a_bare_street_does_not_take_the_egos_speed() {
+    let (previous, current, truth) = street_with_car_pacing_the_ego(false);
+    let on = RegistrationConfig::default();
+    let off = RegistrationConfig {
+        consensus: detector::config::ConsensusConfig {
+            enabled: false,
+            ..Default::default()
+        },
+        ..RegistrationConfig::default()
+    };
+    // A trusted prior at the true motion: the car is the only thing that constrains the
+    // forward motion, and one object is not evidence enough to change the speed.
+    let estimate = |config: &RegistrationConfig| {
+        let reference = ReferenceScan::new(&previous, config);
+        register_with_prior(&reference, &current, truth, 0.3, config)
+            .unwrap()
+            .previous_from_current
+    };
+    let held = estimate(&on);
+    assert!((held.x - truth.x).abs() < 0.01, "{held:?}");
+    assert!(held.y.abs() < 0.01, "{held:?}");
+    // Without the consensus, the car's many returns pull the estimate towards its own
+    // motion (no motion relative to the sensor).
+    let pulled = estimate(&off);
+    assert!(pulled.x < truth.x - 0.1, "{pulled:?}");
+}
+
+#[test]
+fn posts_along_the_kerb_outvote_a_car_the_prior_followed() {
+    let (previous, current, truth) = street_with_car_pacing_the_ego(true);
+    let on = RegistrationConfig::default();
+    let off = RegistrationConfig {
+        consensus: detector::config::ConsensusConfig {
+            enabled: false,
+            ..Default::default()
+        },
+        ..RegistrationConfig::default()
+    };
+    // The prior has followed the car (0.05 m instead of 0.30 m per scan).
+    let prior = Pose2::new(0.05, 0.0, 0.0);
+    let estimate = |config: &RegistrationConfig| {
+        let reference = ReferenceScan::new(&previous, config);
+        register_with_prior(&reference, &current, prior, 0.1, config).unwrap()
+    };
+    let voted = estimate(&on);
+    assert!(
+        translation_error(&voted.previous_from_current, &truth) < 0.02,
+        "{voted:?}"
+    );
+    let pulled = estimate(&off).previous_from_current;
+    assert!(pulled.x < truth.x - 0.1, "{pulled:?}");
+}

@@ -1,0 +1,411 @@
+//! Object consensus on a registration (beyond the paper): the static world is the motion
+//! most *objects* agree on, not the motion most *points* agree on.
+//!
+//! ICP weighs every return alike, so an object close to the sensor, with many returns,
+//! outweighs distant poles and building ends. A car driving beside or ahead of the ego at
+//! nearly its speed is such an object: along a street whose facades leave the forward
+//! direction weakly constrained, its returns pull the estimate towards its own motion,
+//! and through the constant-velocity prior the bias feeds itself scan after scan
+//! (`fast-boulevard`: the estimated forward motion falls from 0.445 to 0.06 m per scan
+//! over 12 s).
+//!
+//! After ICP, the current scan is cut into segments (consecutive returns closer than
+//! `max(segment_distance, segment_range_factor × range)`). Each segment with enough pairs
+//! gets its own translation correction `δ_c` from the last iteration's nearest-neighbour
+//! pairs (before the outlier gate, within the maximum correspondence distance): the
+//! point-to-line least squares `H_c δ = −g_c`, `H_c = Σ n nᵀ`, `g_c = Σ n nᵀ (q − a)`
+//! (a pair without a reference normal adds the identity and `q − a`), solved along the
+//! eigenvectors of `H_c` whose eigenvalue is at least `min_information` (its *informative*
+//! directions: a facade only speaks along its normal). A segment is *consistent* with a
+//! correction `δ` when `|uᵀ(δ − δ_c)| ≤ tolerance` along each of its informative
+//! directions `u`.
+//!
+//! Each segment's own correction is a hypothesis, beside no correction. A hypothesis's
+//! support is the number of segments consistent with it: one vote per object, however many
+//! returns it has. A segment that says nothing about the direction in which two
+//! hypotheses differ (a facade, for two hypotheses along it) supports both, so only the
+//! objects that can tell them apart decide. When the best hypothesis has at least
+//! `min_advantage` more supporters than no correction, the correction becomes the least
+//! squares over its supporters and ICP is run again from the corrected estimate with a
+//! tight outlier gate, on the returns of the consistent segments only.
+//!
+//! The cost is linear in the pairs plus quadratic in the (few) segments: the pairs are
+//! ICP's own, so no nearest-neighbour search is repeated.
+
+use crate::config::ConsensusConfig;
+
+/// One nearest-neighbour pair as the consensus sees it.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Row {
+    /// Index of the current point's segment ([`segment_ids`]).
+    pub segment: usize,
+    /// Current point (mapped into the reference frame by the estimate) minus its reference
+    /// point, metres.
+    pub residual: [f64; 2],
+    /// The reference point's unit normal, when it has one.
+    pub normal: Option<[f64; 2]>,
+}
+
+/// The outcome of a vote that changes the estimate.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Verdict {
+    /// Translation to apply, in the reference frame, to the current points mapped by the
+    /// estimate, metres.
+    pub correction: [f64; 2],
+    /// Per segment: whether it supports the correction (segments without a vote count as
+    /// supporting).
+    pub consistent: Vec<bool>,
+    /// Supporters of the correction and of no correction.
+    pub support: (usize, usize),
+}
+
+/// Segment index of each point of `points_in_order` (one scan's returns in beam order):
+/// a new segment starts where consecutive points are farther apart than
+/// `max(segment_distance, segment_range_factor × range)`.
+pub(crate) fn segment_ids(points_in_order: &[[f64; 2]], config: &ConsensusConfig) -> Vec<usize> {
+    let mut ids = Vec::with_capacity(points_in_order.len());
+    let mut segment = 0usize;
+    let mut previous: Option<[f64; 2]> = None;
+    for point in points_in_order {
+        if let Some(p) = previous {
+            let range = point[0].hypot(point[1]);
+            let limit = config
+                .segment_distance
+                .max(config.segment_range_factor * range);
+            if (point[0] - p[0]).hypot(point[1] - p[1]) > limit {
+                segment += 1;
+            }
+        }
+        ids.push(segment);
+        previous = Some(*point);
+    }
+    ids
+}
+
+/// One segment's normal equations and its own correction.
+#[derive(Clone, Copy, Default)]
+struct Segment {
+    /// `H = Σ n nᵀ` as (xx, xy, yy), over the rows used (see [`Segment::solve`]).
+    h: [f64; 3],
+    /// `g = Σ n nᵀ r`, over the rows used.
+    g: [f64; 2],
+    rows: usize,
+    /// The same sums over the pairs without a reference normal (`n nᵀ` = identity).
+    point_h: [f64; 3],
+    point_g: [f64; 2],
+    point_rows: usize,
+    /// Informative unit directions and the correction's component along each.
+    directions: [Option<([f64; 2], f64)>; 2],
+}
+
+impl Segment {
+    fn add(&mut self, row: &Row) {
+        let r = row.residual;
+        match row.normal {
+            Some(n) => {
+                let along = n[0] * r[0] + n[1] * r[1];
+                self.h[0] += n[0] * n[0];
+                self.h[1] += n[0] * n[1];
+                self.h[2] += n[1] * n[1];
+                self.g[0] += n[0] * along;
+                self.g[1] += n[1] * along;
+                self.rows += 1;
+            }
+            None => {
+                self.point_h[0] += 1.0;
+                self.point_h[2] += 1.0;
+                self.point_g[0] += r[0];
+                self.point_g[1] += r[1];
+                self.point_rows += 1;
+            }
+        }
+    }
+
+    /// Fills `directions`: the eigenvectors of `H` with an eigenvalue of at least
+    /// `min_information`, and the correction `−(uᵀ g)/λ` along each. A segment with
+    /// normals votes with them only: its pairs without a normal are the returns a line
+    /// fit could not take, far down a facade at grazing angles, where point-to-point
+    /// distances favour no motion along it. A segment without any (a pole, a trunk) votes
+    /// with its point-to-point pairs.
+    fn solve(&mut self, min_pairs: usize, min_information: f64) {
+        if self.rows == 0 {
+            self.h = self.point_h;
+            self.g = self.point_g;
+            self.rows = self.point_rows;
+        }
+        if self.rows < min_pairs {
+            return;
+        }
+        for (index, (lambda, u)) in eigen(self.h).into_iter().enumerate() {
+            if let Some(slot) = self.directions.get_mut(index) {
+                *slot = (lambda >= min_information && lambda > 0.0)
+                    .then(|| (u, -(u[0] * self.g[0] + u[1] * self.g[1]) / lambda));
+            }
+        }
+    }
+
+    fn votes(&self) -> bool {
+        self.directions.iter().any(Option::is_some)
+    }
+
+    fn consistent(&self, correction: [f64; 2], tolerance: f64) -> bool {
+        self.directions.iter().flatten().all(|(u, along)| {
+            (u[0] * correction[0] + u[1] * correction[1] - along).abs() <= tolerance
+        })
+    }
+
+    /// The segment's own correction (the minimum-norm one along uninformative directions).
+    fn correction(&self) -> [f64; 2] {
+        self.directions
+            .iter()
+            .flatten()
+            .fold([0.0, 0.0], |c, (u, along)| {
+                [c[0] + u[0] * along, c[1] + u[1] * along]
+            })
+    }
+}
+
+/// Eigenpairs of the symmetric 2×2 matrix (xx, xy, yy), largest first.
+pub(crate) fn eigen(h: [f64; 3]) -> [(f64, [f64; 2]); 2] {
+    let [a, b, c] = h;
+    let half_trace = 0.5 * (a + c);
+    let radius = (0.25 * (a - c) * (a - c) + b * b).sqrt();
+    // The major axis's angle; the minor one is perpendicular.
+    let angle = 0.5 * (2.0 * b).atan2(a - c);
+    let (s, co) = angle.sin_cos();
+    [
+        (half_trace + radius, [co, s]),
+        ((half_trace - radius).max(0.0), [-s, co]),
+    ]
+}
+
+/// The segments of one registration, ready to vote ([`Ballot::vote`]) and to say how many
+/// objects constrain each direction ([`Ballot::object_information`]).
+pub(crate) struct Ballot<'a> {
+    table: Vec<Segment>,
+    voters: Vec<usize>,
+    config: &'a ConsensusConfig,
+}
+
+impl<'a> Ballot<'a> {
+    /// Collects `rows` (each segment index below `segments`).
+    pub(crate) fn new(rows: &[Row], segments: usize, config: &'a ConsensusConfig) -> Ballot<'a> {
+        let mut table = vec![Segment::default(); segments];
+        for row in rows {
+            if let Some(segment) = table.get_mut(row.segment) {
+                segment.add(row);
+            }
+        }
+        let voters: Vec<usize> = (0..segments)
+            .filter(|&index| {
+                table.get_mut(index).is_some_and(|segment| {
+                    segment.solve(config.min_pairs, config.min_information);
+                    segment.votes()
+                })
+            })
+            .collect();
+        Ballot {
+            table,
+            voters,
+            config,
+        }
+    }
+
+    fn support(&self, correction: [f64; 2]) -> usize {
+        self.voters
+            .iter()
+            .filter(|&&index| {
+                self.table
+                    .get(index)
+                    .is_some_and(|s| s.consistent(correction, self.config.tolerance))
+            })
+            .count()
+    }
+
+    /// `Σ u uᵀ` over the informative directions of the voters that agree with
+    /// `correction`, as (xx, xy, yy): its eigenvalue along a direction is about the number
+    /// of objects that support the corrected estimate along it.
+    pub(crate) fn object_information(&self, correction: [f64; 2]) -> [f64; 3] {
+        let mut m = [0.0; 3];
+        for segment in self
+            .voters
+            .iter()
+            .filter_map(|&index| self.table.get(index))
+            .filter(|segment| segment.consistent(correction, self.config.tolerance))
+        {
+            for (u, _) in segment.directions.iter().flatten() {
+                m[0] += u[0] * u[0];
+                m[1] += u[0] * u[1];
+                m[2] += u[1] * u[1];
+            }
+        }
+        m
+    }
+
+    /// The vote. `None` when no correction wins by `min_advantage` supporters.
+    pub(crate) fn vote(&self) -> Option<Verdict> {
+        let config = self.config;
+        let baseline = self.support([0.0, 0.0]);
+        // The best hypothesis; ties go to the earliest segment (beam order), deterministic.
+        let mut best: Option<([f64; 2], usize)> = None;
+        for segment in self
+            .voters
+            .iter()
+            .filter_map(|&index| self.table.get(index))
+        {
+            let hypothesis = segment.correction();
+            if hypothesis[0].hypot(hypothesis[1]) <= config.tolerance {
+                continue;
+            }
+            let count = self.support(hypothesis);
+            if best.is_none_or(|(_, most)| count > most) {
+                best = Some((hypothesis, count));
+            }
+        }
+        let (hypothesis, count) = best?;
+        if count < baseline.saturating_add(config.min_advantage) {
+            return None;
+        }
+        // Least squares over the supporters.
+        let (mut h, mut g) = ([0.0; 3], [0.0; 2]);
+        for segment in self
+            .voters
+            .iter()
+            .filter_map(|&index| self.table.get(index))
+        {
+            if segment.consistent(hypothesis, config.tolerance) {
+                for (sum, value) in h.iter_mut().zip(segment.h) {
+                    *sum += value;
+                }
+                g[0] += segment.g[0];
+                g[1] += segment.g[1];
+            }
+        }
+        let mut correction = hypothesis;
+        let pairs = eigen(h);
+        if pairs
+            .iter()
+            .all(|(lambda, _)| *lambda >= config.min_information)
+        {
+            correction = pairs.iter().fold([0.0, 0.0], |c, (lambda, u)| {
+                let along = -(u[0] * g[0] + u[1] * g[1]) / lambda;
+                [c[0] + u[0] * along, c[1] + u[1] * along]
+            });
+        }
+        if !(correction[0].is_finite() && correction[1].is_finite()) {
+            return None;
+        }
+        let consistent = self
+            .table
+            .iter()
+            .map(|segment| !segment.votes() || segment.consistent(hypothesis, config.tolerance))
+            .collect();
+        Some(Verdict {
+            correction,
+            consistent,
+            support: (count, baseline),
+        })
+    }
+}
+
+/// [`Ballot::vote`] over `rows`.
+#[cfg(test)]
+fn vote(rows: &[Row], segments: usize, config: &ConsensusConfig) -> Option<Verdict> {
+    Ballot::new(rows, segments, config).vote()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn config() -> ConsensusConfig {
+        ConsensusConfig {
+            enabled: true,
+            ..ConsensusConfig::default()
+        }
+    }
+
+    /// `count` point-to-point rows of one segment whose points sit `offset` from their
+    /// reference points.
+    fn pole(segment: usize, offset: [f64; 2], count: usize) -> Vec<Row> {
+        (0..count)
+            .map(|_| Row {
+                segment,
+                residual: offset,
+                normal: None,
+            })
+            .collect()
+    }
+
+    /// Rows of a facade along x (normal along y), `offset` from the reference along y.
+    fn facade(segment: usize, offset_y: f64, count: usize) -> Vec<Row> {
+        (0..count)
+            .map(|_| Row {
+                segment,
+                residual: [0.37, offset_y],
+                normal: Some([0.0, 1.0]),
+            })
+            .collect()
+    }
+
+    #[test]
+    fn many_small_objects_outvote_one_large_one() {
+        // The estimate follows a car (60 rows, no residual); four poles say the current
+        // points must move 0.4 m forward; a facade says nothing along x.
+        let mut rows = pole(0, [0.0, 0.0], 60);
+        for segment in 1..5 {
+            rows.extend(pole(segment, [-0.4, 0.0], 3));
+        }
+        rows.extend(facade(5, 0.0, 100));
+        let verdict = vote(&rows, 6, &config()).unwrap();
+        assert!((verdict.correction[0] - 0.4).abs() < 1e-9, "{verdict:?}");
+        assert!(verdict.correction[1].abs() < 1e-9);
+        assert_eq!(verdict.support, (5, 2));
+        assert_eq!(
+            verdict.consistent,
+            vec![false, true, true, true, true, true]
+        );
+    }
+
+    #[test]
+    fn no_correction_keeps_ties_and_small_majorities() {
+        let mut rows = pole(0, [0.0, 0.0], 60);
+        rows.extend(pole(1, [-0.4, 0.0], 3));
+        rows.extend(pole(2, [-0.4, 0.0], 3));
+        rows.extend(facade(3, 0.0, 100));
+        // Two against one plus the facade (which agrees with both): 3 against 2, under
+        // the default advantage of 2.
+        assert_eq!(vote(&rows, 4, &config()), None);
+    }
+
+    #[test]
+    fn facades_alone_never_move_the_estimate_along_themselves() {
+        let mut rows = facade(0, 0.0, 100);
+        rows.extend(facade(1, 0.0, 50));
+        rows.extend(facade(2, 0.0, 50));
+        assert_eq!(vote(&rows, 3, &config()), None);
+    }
+
+    #[test]
+    fn segments_split_at_gaps_that_grow_with_range() {
+        let points = [
+            [1.0, 0.0],
+            [1.0, 0.1],
+            [1.0, 0.6], // 0.5 m gap at 1 m: new segment
+            [20.0, 0.0],
+            [20.0, 0.5], // 0.5 m at 20 m is under 0.03 × 20 = 0.6 m: same segment
+        ];
+        assert_eq!(segment_ids(&points, &config()), vec![0, 0, 1, 2, 2]);
+    }
+
+    #[test]
+    fn eigen_decomposes_a_rotated_matrix() {
+        // diag(4, 1) rotated by 30°.
+        let (s, c) = 30f64.to_radians().sin_cos();
+        let h = [4.0 * c * c + s * s, 3.0 * c * s, 4.0 * s * s + c * c];
+        let [(l0, u0), (l1, u1)] = eigen(h);
+        assert!((l0 - 4.0).abs() < 1e-12 && (l1 - 1.0).abs() < 1e-12);
+        assert!((u0[0] - c).abs() < 1e-12 && (u0[1] - s).abs() < 1e-12);
+        assert!((u1[0] + s).abs() < 1e-12 && (u1[1] - c).abs() < 1e-12);
+    }
+}
