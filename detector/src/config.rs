@@ -392,13 +392,13 @@ pub struct RegistrationConfig {
     /// than `min_objects` segments constrain keep the prior. Default on; the paper preset
     /// has it off.
     ///
-    /// Measured (`urbanscan run` on the 15 scenarios, probabilistic AUC, off → on):
-    /// `fast-boulevard` 0.827 → 0.962, `featureless-road` 0.857 → 0.978 (registration
-    /// median 0.223 → 0.020 m), `cyclists-overtaking` 0.903 → 0.973, `bus-passing` 0.983 →
-    /// 0.986 (p95 0.238 → 0.009 m), `parked-occlusion` 0.956 → 0.964; `campus` 0.901 →
-    /// 0.892, `head-on-cyclist` 0.912 → 0.903, `stop-and-go` 0.893 → 0.880 (a queue of
-    /// cars moving together outvotes the few static objects along the street); the mean
-    /// 0.920 → 0.941.
+    /// Measured (`urbanscan run` on the 15 scenarios, probabilistic AUC, the session-5
+    /// defaults → consensus and moving-object rejection): `fast-boulevard` 0.827 → 0.957
+    /// (registration median 0.282 → 0.032 m), `featureless-road` 0.857 → 0.978,
+    /// `cyclists-overtaking` 0.903 → 0.974, `head-on-cyclist` 0.912 → 0.932, `stop-and-go`
+    /// 0.893 → 0.916, `campus` 0.901 → 0.912, the default street 0.952 → 0.956 (p95 0.046 →
+    /// 0.008 m); `crowded-plaza` 0.951 → 0.947, `pacing-walkers` 0.806 → 0.800; the mean
+    /// 0.920 → 0.946 (BENCHMARKS.md, session 7).
     pub consensus: ConsensusConfig,
 }
 
@@ -423,6 +423,10 @@ pub struct ConsensusConfig {
     /// informative directions) keeps the prior's component: one car ahead is not evidence
     /// enough to change the ego's speed. 0 turns this off.
     pub min_objects: f64,
+    /// The prior is only held while its expected error (three RMS prediction errors since
+    /// the last failure) is at most this, metres: a motion the constant-velocity guess
+    /// predicts poorly is left to the data.
+    pub hold_max_spread: f64,
     /// Consecutive returns farther apart than this start a new segment, metres (at least).
     pub segment_distance: f64,
     /// The segmentation distance's growth with range (its value is the larger of
@@ -439,6 +443,7 @@ impl Default for ConsensusConfig {
             min_information: 2.0,
             min_advantage: 2,
             min_objects: 1.9,
+            hold_max_spread: 0.1,
             segment_distance: 0.3,
             segment_range_factor: 0.03,
         }
@@ -1255,6 +1260,10 @@ impl DetectorConfig {
             consensus.min_information,
         )?;
         non_negative("registration.consensus.min_objects", consensus.min_objects)?;
+        non_negative(
+            "registration.consensus.hold_max_spread",
+            consensus.hold_max_spread,
+        )?;
         non_negative(
             "registration.consensus.segment_distance",
             consensus.segment_distance,

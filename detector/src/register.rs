@@ -310,7 +310,13 @@ pub fn register_with_hold(
     } else {
         Pose2::IDENTITY
     };
-    let prior = hold.filter(Pose2::is_finite);
+    // A prior that predicts poorly (a robot turning on the spot, read at 5 Hz) is not
+    // held: only one whose recent error is within `hold_max_spread`, or the fallback of a
+    // re-acquisition.
+    let prior = hold.filter(|hold| {
+        hold.is_finite()
+            && (prior_spread.is_infinite() || prior_spread <= config.consensus.hold_max_spread)
+    });
     if config.coarse_search.enabled {
         estimate = coarse_search(reference, &current, estimate, &config.coarse_search);
     }
