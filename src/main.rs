@@ -588,7 +588,7 @@ fn sweep_cmd(
         detector: detector_config(config)?,
         scoring: Default::default(),
     };
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    urbanscan::output::create_dir_all(out)?;
     let cells =
         plan.ego_speeds_kmh.len() * plan.target_speeds_kmh.len() * plan.scan_rates_hz.len().max(1);
     let mine = (0..cells)
@@ -673,8 +673,7 @@ fn import_osm_cmd(
     let scenario = &import.scenario;
     match out {
         Some(path) => {
-            urbanscan::testing::write_atomically(path, &text)
-                .with_context(|| format!("cannot write {}", path.display()))?;
+            urbanscan::testing::write_atomically(path, &text)?;
             eprintln!(
                 "{}: {} buildings, {} furniture, {} parked cars, {} agents, ego route {:.0} s -> {}",
                 scenario.name,
@@ -730,8 +729,7 @@ fn generate_cmd(
     let text = sim::generate::to_ron(&scenario);
     match out {
         Some(path) => {
-            urbanscan::testing::write_atomically(path, &text)
-                .with_context(|| format!("cannot write {}", path.display()))?;
+            urbanscan::testing::write_atomically(path, &text)?;
             eprintln!(
                 "{}: {} buildings, {} agents, {} parked cars, {} traffic lights, {:.0} s -> {}",
                 scenario.name,
@@ -1127,8 +1125,7 @@ fn test_cmd(
     print!("{}", urbanscan::testing::table(&results));
     print!("{}", urbanscan::testing::failures(&results));
     if let Some(path) = junit {
-        urbanscan::testing::write_atomically(path, &urbanscan::testing::junit(&results))
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        urbanscan::testing::write_atomically(path, &urbanscan::testing::junit(&results))?;
     }
     let checks: usize = results.iter().map(|r| r.checks.len()).sum();
     let failed: usize = results

@@ -9,6 +9,7 @@ use serde::Serialize;
 use sim::Scenario;
 
 use crate::expect::{Check, ExpectationObserver, evaluate};
+use crate::output::OutputError;
 use crate::report::Report;
 use crate::run::{RunError, RunOptions, run};
 
@@ -210,12 +211,31 @@ pub fn junit(results: &[ScenarioResult]) -> String {
 }
 
 /// Writes `text` to `path` whole or not at all (a temporary file beside it, then a
-/// rename).
-pub fn write_atomically(path: &Path, text: &str) -> std::io::Result<()> {
+/// rename). An error names `path`, never the temporary, and why.
+pub fn write_atomically(path: &Path, text: &str) -> Result<(), OutputError> {
     let name = path
         .file_name()
         .map_or_else(|| "junit.xml".into(), |n| n.to_string_lossy().into_owned());
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if !parent.exists() {
+        return Err(OutputError::Unwritable {
+            path: path.display().to_string(),
+            cause: format!("{} does not exist", parent.display()),
+        });
+    }
     let temporary = path.with_file_name(format!(".{name}.partial"));
-    std::fs::write(&temporary, text)?;
-    std::fs::rename(&temporary, path)
+    if let Err(e) = std::fs::write(&temporary, text) {
+        let _ = std::fs::remove_file(&temporary);
+        return Err(OutputError::unwritable(path, &temporary, &e));
+    }
+    std::fs::rename(&temporary, path).map_err(|e| {
+        let _ = std::fs::remove_file(&temporary);
+        OutputError::Io {
+            path: path.display().to_string(),
+            source: e,
+        }
+    })
 }

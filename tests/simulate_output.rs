@@ -208,3 +208,89 @@ fn negative_numbers_reach_the_option_checks() {
         assert!(!out.exists());
     }
 }
+
+/// Regression: an `--out` that cannot be created (under `/proc`, or under a regular file)
+/// gave the internal temporary (`.NAME.partial-PID`) and a misleading "No such file or
+/// directory" or "File exists". Every command that writes names the user's path and the
+/// real cause, exits 2 and leaves nothing behind.
+#[test]
+fn unwritable_outputs_name_the_users_path_and_the_real_cause() {
+    let d = scratch("unwritable_out");
+    let file = d.join("a-file");
+    std::fs::write(&file, "not a directory").unwrap();
+    let street = data("small-street.ron");
+    let street = street.to_str().unwrap();
+    let scan = d.join("scan.jsonl");
+    std::fs::write(
+        &scan,
+        r#"{"stamp": 1.0, "angle_min": 0.0, "angle_increment": 0.1, "range_min": 0.0, "range_max": 80.0, "ranges": [5.0, 5.0, 5.0]}"#,
+    )
+    .unwrap();
+    // (--out, the cause for a directory, the cause for a file): the directories above an
+    // output directory are created, those above an output file must exist.
+    let not_a_directory = format!("{} is not a directory", file.display());
+    let mut cases = vec![(file.join("out"), not_a_directory.clone(), not_a_directory)];
+    if std::path::Path::new("/proc/self").is_dir() {
+        let refused = "/proc does not accept new files or directories".to_string();
+        cases.push((
+            "/proc/urbanscan-out".into(),
+            refused.clone(),
+            refused.clone(),
+        ));
+        cases.push((
+            "/proc/urbanscan/deeper/out".into(),
+            refused,
+            "/proc/urbanscan/deeper does not exist".into(),
+        ));
+    }
+    for (out, dir_cause, file_cause) in &cases {
+        let o = out.to_str().unwrap();
+        let scan = scan.to_str().unwrap();
+        let commands: [Vec<&str>; 8] = [
+            vec!["simulate", street, "--duration", "0.2", "--out", o],
+            vec!["run", street, "--duration", "0.2", "--no-rerun", "--out", o],
+            vec!["detect", "--input", scan, "--out", o],
+            vec!["eval", street, "--duration", "0.2", "--out", o],
+            vec!["sweep", street, "--ego-speed", "10", "--target-speed", "10"],
+            vec![
+                "dataset",
+                "--scenarios",
+                street,
+                "--duration",
+                "0.2",
+                "--out",
+                o,
+            ],
+            vec!["generate", "--blocks", "1x1", "--out", o],
+            vec!["test", street, "--duration", "0.2", "--junit", o],
+        ];
+        for mut args in commands {
+            if args[0] == "sweep" {
+                args.extend(["--duration", "0.2", "--out", o]);
+            }
+            let cause = match args[0] {
+                "generate" | "test" => file_cause,
+                _ => dir_cause,
+            };
+            let output = run(&args);
+            let err = String::from_utf8_lossy(&output.stderr);
+            assert_eq!(output.status.code(), Some(2), "{args:?}: {err}");
+            assert!(
+                err.contains(&format!("cannot create {o}: {cause}")),
+                "{args:?}: {err}"
+            );
+            assert!(
+                !err.contains("partial")
+                    && !err.contains("No such file")
+                    && !err.contains("File exists"),
+                "{args:?}: {err}"
+            );
+        }
+    }
+    let mut left: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["a-file", "scan.jsonl"]);
+}

@@ -11,6 +11,8 @@ pub mod staging;
 
 pub use staging::StagingDir;
 
+use std::path::Path;
+
 /// Why output could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
@@ -46,6 +48,15 @@ pub enum OutputError {
         /// The directory.
         path: String,
     },
+    /// An output file or directory could not be created: `path` is the user's, `cause`
+    /// says why, in words about the user's directories (never the internal temporary).
+    #[error("cannot create {path}: {cause}")]
+    Unwritable {
+        /// The output the user asked for.
+        path: String,
+        /// Why it cannot be created.
+        cause: String,
+    },
     /// JSON serialisation failed.
     #[error("{path}: {source}")]
     Json {
@@ -62,5 +73,50 @@ impl OutputError {
             path: path.display().to_string(),
             source,
         }
+    }
+
+    /// `output` (the user's path) could not be created because creating `failed` (the
+    /// output itself, a temporary beside it or a directory above it) failed with `source`.
+    pub fn unwritable(output: &Path, failed: &Path, source: &std::io::Error) -> Self {
+        OutputError::Unwritable {
+            path: output.display().to_string(),
+            cause: creation_cause(failed, source),
+        }
+    }
+}
+
+/// Creates `dir` and the directories above it; an error names `dir` and why.
+pub fn create_dir_all(dir: &Path) -> Result<(), OutputError> {
+    std::fs::create_dir_all(dir).map_err(|e| OutputError::unwritable(dir, dir, &e))
+}
+
+/// Why creating `failed` failed, told from the nearest existing path at or above it: the
+/// operating system's own words are misleading there (creating a directory under `/proc`
+/// answers "No such file or directory"; under a regular file, "File exists").
+fn creation_cause(failed: &Path, e: &std::io::Error) -> String {
+    use std::io::ErrorKind;
+    let existing = failed
+        .ancestors()
+        .map(|a| match a.as_os_str().is_empty() {
+            true => Path::new("."),
+            false => a,
+        })
+        .find(|a| a.exists());
+    let Some(at) = existing else {
+        return e.to_string();
+    };
+    let shown = at.display();
+    if !at.is_dir() {
+        return format!("{shown} is not a directory");
+    }
+    match e.kind() {
+        ErrorKind::PermissionDenied => format!("no permission to create anything in {shown}"),
+        ErrorKind::ReadOnlyFilesystem => format!("{shown} is on a read-only file system"),
+        ErrorKind::StorageFull => format!("no space left on the device of {shown}"),
+        ErrorKind::QuotaExceeded => format!("disk quota exceeded in {shown}"),
+        ErrorKind::NotFound => format!(
+            "{shown} does not accept new files or directories (its file system refuses them)"
+        ),
+        _ => format!("cannot create anything in {shown}: {e}"),
     }
 }

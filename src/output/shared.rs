@@ -110,7 +110,7 @@ pub fn prepare_dir(dir: &Path, ours: &dyn Fn(&str) -> bool) -> Result<bool, Outp
         let names = list_dir(dir)?;
         Ok(names.is_empty() || names.iter().any(|n| ours(n)))
     } else {
-        std::fs::create_dir_all(dir).map_err(|e| OutputError::io(dir, e))?;
+        super::create_dir_all(dir)?;
         Ok(true)
     }
 }

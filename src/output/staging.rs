@@ -30,7 +30,8 @@ impl StagingDir {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
         };
-        std::fs::create_dir_all(&parent).map_err(|e| OutputError::io(&parent, e))?;
+        std::fs::create_dir_all(&parent)
+            .map_err(|e| OutputError::unwritable(destination, &parent, &e))?;
         let name = destination
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
@@ -39,7 +40,8 @@ impl StagingDir {
         if staging.exists() {
             std::fs::remove_dir_all(&staging).map_err(|e| OutputError::io(&staging, e))?;
         }
-        std::fs::create_dir(&staging).map_err(|e| OutputError::io(&staging, e))?;
+        std::fs::create_dir(&staging)
+            .map_err(|e| OutputError::unwritable(destination, &staging, &e))?;
         Ok(StagingDir {
             staging,
             destination: destination.to_path_buf(),
