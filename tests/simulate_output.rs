@@ -294,3 +294,52 @@ fn unwritable_outputs_name_the_users_path_and_the_real_cause() {
     left.sort();
     assert_eq!(left, ["a-file", "scan.jsonl"]);
 }
+
+/// Regression: a detector configuration with a value out of range gave the field without
+/// the file or line (an unknown field gave both). Exit 2, the file and line named, for
+/// every command that takes `--config`, before anything is written.
+#[test]
+fn config_value_errors_name_the_file_and_line() {
+    let d = scratch("config_value_error");
+    let config = d.join("bad-config.ron");
+    std::fs::write(&config, "(\n  gating: (\n    certainty: 2.0,\n  ),\n)\n").unwrap();
+    let config = config.to_str().unwrap();
+    let street = data("small-street.ron");
+    let street = street.to_str().unwrap();
+    let out = d.join("out");
+    let o = out.to_str().unwrap();
+    for args in [
+        vec![
+            "run",
+            street,
+            "--duration",
+            "0.2",
+            "--config",
+            config,
+            "--out",
+            o,
+        ],
+        vec!["test", street, "--duration", "0.2", "--config", config],
+        vec![
+            "eval",
+            street,
+            "--duration",
+            "0.2",
+            "--config",
+            config,
+            "--out",
+            o,
+        ],
+    ] {
+        let output = run(&args);
+        let err = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(&format!(
+                "{config}:3: config field `gating.certainty` = 2: must be strictly between 0 and 1"
+            )),
+            "{args:?}: {err}"
+        );
+        assert!(!out.exists(), "{args:?}");
+    }
+}

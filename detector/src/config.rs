@@ -973,6 +973,100 @@ impl Default for ShapeConfig {
     }
 }
 
+/// The 1-based line where the field `path` (dotted, `gating.certainty`) is written in a
+/// RON text, or else the nearest enclosing field written there. A small scanner that
+/// follows the nesting of parentheses without interpreting values: `name:` inside
+/// parentheses is a field; lists, `Some(...)` and tuples add no segment; strings and
+/// comments are skipped.
+fn field_line(text: &str, path: &str) -> Option<usize> {
+    let mut lines = std::collections::HashMap::new();
+    let chars: Vec<char> = text.chars().collect();
+    // The dotted path of each open bracket; the field the next bracket belongs to.
+    let mut stack: Vec<String> = Vec::new();
+    let mut pending: Option<String> = None;
+    let (mut at, mut line) = (0, 1);
+    while let Some(&c) = chars.get(at) {
+        let next = chars.get(at + 1).copied();
+        match c {
+            '\n' => line += 1,
+            '/' if next == Some('/') => {
+                while chars.get(at + 1).is_some_and(|&c| c != '\n') {
+                    at += 1;
+                }
+            }
+            '/' if next == Some('*') => {
+                at += 2;
+                while let Some(&c) = chars.get(at) {
+                    if c == '\n' {
+                        line += 1;
+                    }
+                    if c == '*' && chars.get(at + 1) == Some(&'/') {
+                        at += 1;
+                        break;
+                    }
+                    at += 1;
+                }
+            }
+            '"' => {
+                at += 1;
+                while let Some(&c) = chars.get(at) {
+                    match c {
+                        '\\' => at += 1,
+                        '"' => break,
+                        '\n' => line += 1,
+                        _ => {}
+                    }
+                    at += 1;
+                }
+            }
+            '(' | '[' | '{' => {
+                let prefix = pending
+                    .take()
+                    .or_else(|| stack.last().cloned())
+                    .unwrap_or_default();
+                stack.push(prefix);
+            }
+            ')' | ']' | '}' => {
+                stack.pop();
+                pending = None;
+            }
+            ',' => pending = None,
+            c if c.is_alphabetic() || c == '_' => {
+                let start = at;
+                while chars
+                    .get(at + 1)
+                    .is_some_and(|c| c.is_alphanumeric() || *c == '_')
+                {
+                    at += 1;
+                }
+                let word: String = chars.get(start..=at).unwrap_or_default().iter().collect();
+                let mut after = at + 1;
+                while chars.get(after).is_some_and(|c| *c == ' ' || *c == '\t') {
+                    after += 1;
+                }
+                if !stack.is_empty() && chars.get(after) == Some(&':') {
+                    let field = match stack.last() {
+                        Some(prefix) if !prefix.is_empty() => format!("{prefix}.{word}"),
+                        _ => word,
+                    };
+                    lines.entry(field.clone()).or_insert(line);
+                    pending = Some(field);
+                    at = after;
+                }
+            }
+            _ => {}
+        }
+        at += 1;
+    }
+    let mut path = path;
+    loop {
+        if let Some(&line) = lines.get(path) {
+            return Some(line);
+        }
+        path = &path[..path.rfind('.')?];
+    }
+}
+
 /// A configuration that could not be read or does not make sense.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
@@ -987,6 +1081,16 @@ pub enum ConfigError {
         column: usize,
         /// What is wrong.
         message: String,
+    },
+    /// A value of a configuration read from a source is out of its valid range:
+    /// `location` is `NAME:LINE` (the line of the field, or of the nearest enclosing field
+    /// written there) or `NAME` alone.
+    #[error("{location}: {error}")]
+    InSource {
+        /// `NAME:LINE` or `NAME`.
+        location: String,
+        /// The [`ConfigError::Invalid`] value.
+        error: Box<ConfigError>,
     },
     /// A value is out of its valid range.
     #[error("config field `{field}` = {value}: {reason}")]
@@ -1010,7 +1114,19 @@ impl DetectorConfig {
             column: error.span.start.col,
             message: error.code.to_string(),
         })?;
-        config.validate()?;
+        config.validate().map_err(|error| {
+            let location = match &error {
+                ConfigError::Invalid { field, .. } => match field_line(text, field) {
+                    Some(line) => format!("{name}:{line}"),
+                    None => name.to_owned(),
+                },
+                _ => name.to_owned(),
+            };
+            ConfigError::InSource {
+                location,
+                error: Box::new(error),
+            }
+        })?;
         Ok(config)
     }
 

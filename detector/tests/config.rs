@@ -63,14 +63,56 @@ fn unknown_fields_and_bad_values_are_errors_with_position() {
     }
     assert!(error.to_string().starts_with("bad.ron:3:"));
     let error = DetectorConfig::from_ron_str("(gating: (certainty: 1.5))", "bad.ron").unwrap_err();
-    assert!(
-        matches!(
-            error,
-            ConfigError::Invalid {
-                field: "gating.certainty",
-                ..
-            }
+    match &error {
+        ConfigError::InSource { location, error } => {
+            assert_eq!(location, "bad.ron:1");
+            assert!(
+                matches!(
+                    **error,
+                    ConfigError::Invalid {
+                        field: "gating.certainty",
+                        ..
+                    }
+                ),
+                "{error}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+/// Regression: a value out of range (`certainty: 2.0`) gave "config field
+/// `gating.certainty` = 2: must be strictly between 0 and 1" without the file or line,
+/// while an unknown field gave both. Now every value error names the file and the line
+/// of its field (or of the nearest enclosing field written in the file).
+#[test]
+fn value_errors_name_the_file_and_the_line_of_the_field() {
+    let cases = [
+        (
+            "(\n  gating: (\n    certainty: 2.0,\n  ),\n)\n",
+            "my.ron:3: config field `gating.certainty` = 2: must be strictly between 0 and 1",
         ),
-        "{error}"
-    );
+        (
+            // Comments, strings and a Some(...) do not throw the lines off.
+            "// a comment: (x: 1)\n(\n  /* tracking: (\n gate_certainty: 5) */\n  gating: (nis_threshold: Some(0.5)),\n  tracking: (\n    acceleration_sigma: 1.0,\n    gate_certainty: 1.0,\n  ),\n)",
+            "my.ron:8: config field `tracking.gate_certainty` = 1: must be strictly between 0 and 1",
+        ),
+        (
+            "(tracking: (shape: (min_points: 0)))",
+            "my.ron:1: config field `tracking.shape.min_points` = 0",
+        ),
+        (
+            // A field left to its default: the line of the enclosing one.
+            "(\n  tracking: (\n    confirmation_window: 2,\n  ),\n)",
+            "my.ron:2: config field `tracking.confirmation_hits` = 3 of 2",
+        ),
+        (
+            "(\n free_space: (baselines: [1,\n 65]),\n)",
+            "my.ron:2: config field `free_space.baselines` = [1, 65]",
+        ),
+    ];
+    for (text, expected) in cases {
+        let error = DetectorConfig::from_ron_str(text, "my.ron").unwrap_err();
+        assert!(error.to_string().starts_with(expected), "{error}\n{text}");
+    }
 }
