@@ -320,7 +320,12 @@ impl<E: Into<anyhow::Error>> From<E> for Failure {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match dispatch(cli.command) {
+    exit_cleanly_on_signals();
+    let result = dispatch(cli.command);
+    // An interruption's handler removes the temporaries and exits (128 + the signal);
+    // errors caused by the removal are not reported.
+    urbanscan::output::interrupt::wait_if_interrupted();
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Check(message)) => {
             eprintln!("{message}");
@@ -332,6 +337,38 @@ fn main() -> ExitCode {
         }
     }
 }
+
+/// On SIGINT or SIGTERM, removes the temporaries being written (the hidden staging
+/// directories and `.partial` files; finished files and caches stay) and exits with
+/// status 128 + the signal's number, as a shell reports a process the signal ended.
+#[cfg(unix)]
+fn exit_cleanly_on_signals() {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let mut signals = match signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!(
+                "warning: cannot handle SIGINT and SIGTERM ({e}): an interruption may leave temporaries behind"
+            );
+            return;
+        }
+    };
+    std::thread::spawn(move || {
+        if let Some(signal) = signals.forever().next() {
+            let _held = urbanscan::output::interrupt::remove_temporaries();
+            let name = if signal == SIGINT {
+                "SIGINT"
+            } else {
+                "SIGTERM"
+            };
+            eprintln!("interrupted ({name}): temporaries removed, finished files kept");
+            std::process::exit(128 + signal);
+        }
+    });
+}
+
+#[cfg(not(unix))]
+fn exit_cleanly_on_signals() {}
 
 /// The error and its causes, `: `-separated, each cause once: most library errors already
 /// name their cause in their message (`{path}: {source}`), and repeating it would only

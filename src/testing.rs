@@ -227,15 +227,19 @@ pub fn write_atomically(path: &Path, text: &str) -> Result<(), OutputError> {
         });
     }
     let temporary = path.with_file_name(format!(".{name}.partial"));
+    crate::output::interrupt::register(&temporary);
     if let Err(e) = std::fs::write(&temporary, text) {
         let _ = std::fs::remove_file(&temporary);
+        crate::output::interrupt::unregister(&temporary);
         return Err(OutputError::unwritable(path, &temporary, &e));
     }
-    std::fs::rename(&temporary, path).map_err(|e| {
-        let _ = std::fs::remove_file(&temporary);
-        OutputError::Io {
-            path: path.display().to_string(),
-            source: e,
-        }
-    })
+    crate::output::interrupt::settle(&temporary, || std::fs::rename(&temporary, path)).map_err(
+        |e| {
+            let _ = std::fs::remove_file(&temporary);
+            OutputError::Io {
+                path: path.display().to_string(),
+                source: e,
+            }
+        },
+    )
 }

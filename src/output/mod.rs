@@ -2,6 +2,7 @@
 //! jobs ([`shared`]), the Parquet datasets of
 //! `urbanscan simulate`, manifests and checksums. Schemas are documented in `docs/outputs.md`.
 
+pub mod interrupt;
 pub mod manifest;
 pub mod mcap;
 pub mod parquet;

@@ -145,14 +145,20 @@ impl SharedDir {
         self.path.join(name)
     }
 
-    /// `NAME.partial`: the temporary of a file that only one job ever writes.
+    /// `NAME.partial`: the temporary of a file that only one job ever writes; registered
+    /// for removal on SIGINT and SIGTERM ([`super::interrupt`]) until it is committed.
     pub fn partial(&self, name: &str) -> PathBuf {
-        self.path.join(format!("{name}{PARTIAL}"))
+        let temporary = self.path.join(format!("{name}{PARTIAL}"));
+        super::interrupt::register(&temporary);
+        temporary
     }
 
-    /// `NAME.<tag>.partial`: this process's temporary of a file that several jobs may write.
+    /// `NAME.<tag>.partial`: this process's temporary of a file that several jobs may
+    /// write; registered as [`SharedDir::partial`]'s.
     pub fn own_partial(&self, name: &str) -> PathBuf {
-        self.path.join(format!("{name}.{}{PARTIAL}", process_tag()))
+        let temporary = self.path.join(format!("{name}.{}{PARTIAL}", process_tag()));
+        super::interrupt::register(&temporary);
+        temporary
     }
 
     /// The names in the directory, sorted.
@@ -174,7 +180,8 @@ impl SharedDir {
     /// Renames a complete, synced temporary into place; the abort hook counts here.
     pub fn commit(&self, temporary: &Path, name: &str) -> Result<(), OutputError> {
         let target = self.file(name);
-        std::fs::rename(temporary, &target).map_err(|e| OutputError::io(&target, e))?;
+        super::interrupt::settle(temporary, || std::fs::rename(temporary, &target))
+            .map_err(|e| OutputError::io(&target, e))?;
         self.sync_dir()?;
         let n = self.renamed.fetch_add(1, Ordering::SeqCst) + 1;
         if self.abort_after.is_some_and(|limit| n >= limit) {

@@ -1,6 +1,7 @@
 //! All-or-nothing output directories: files are written into a hidden staging directory
 //! beside the destination, which replaces the destination only when everything is written.
-//! An error (or a panic, or a kill before the rename) leaves the destination as it was.
+//! An error (or a panic, or a kill before the rename) leaves the destination as it was;
+//! SIGINT and SIGTERM also remove the staging directory ([`super::interrupt`]).
 
 use std::path::{Path, PathBuf};
 
@@ -40,6 +41,7 @@ impl StagingDir {
         if staging.exists() {
             std::fs::remove_dir_all(&staging).map_err(|e| OutputError::io(&staging, e))?;
         }
+        super::interrupt::register(&staging);
         std::fs::create_dir(&staging)
             .map_err(|e| OutputError::unwritable(destination, &staging, &e))?;
         Ok(StagingDir {
@@ -60,20 +62,25 @@ impl StagingDir {
     }
 
     /// Replaces the destination with the staged directory.
+    /// An interruption (SIGINT, SIGTERM) waits until it is done.
     pub fn commit(mut self) -> Result<PathBuf, OutputError> {
-        if self.destination.exists() {
-            if !is_ours(&self.destination) {
-                return Err(OutputError::NotOurs {
-                    path: self.destination.display().to_string(),
-                });
+        let destination = self.destination.clone();
+        super::interrupt::settle(&self.staging.clone(), || {
+            if destination.exists() {
+                if !is_ours(&destination) {
+                    return Err(OutputError::NotOurs {
+                        path: destination.display().to_string(),
+                    });
+                }
+                std::fs::remove_dir_all(&destination)
+                    .map_err(|e| OutputError::io(&destination, e))?;
             }
-            std::fs::remove_dir_all(&self.destination)
-                .map_err(|e| OutputError::io(&self.destination, e))?;
-        }
-        std::fs::rename(&self.staging, &self.destination)
-            .map_err(|e| OutputError::io(&self.destination, e))?;
-        self.committed = true;
-        Ok(self.destination.clone())
+            std::fs::rename(&self.staging, &destination)
+                .map_err(|e| OutputError::io(&destination, e))?;
+            self.committed = true;
+            Ok(())
+        })?;
+        Ok(destination)
     }
 }
 
@@ -85,6 +92,7 @@ impl Drop for StagingDir {
     fn drop(&mut self) {
         if !self.committed {
             let _ = std::fs::remove_dir_all(&self.staging);
+            super::interrupt::unregister(&self.staging);
         }
     }
 }
