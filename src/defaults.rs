@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use sim::Scenario;
-use sim::scenario::{LoadError, ScenarioError, Template};
+use sim::scenario::{ScenarioError, Template};
 
 /// Reads a scenario file (or, for `None`, the built-in default) as a template, sets its
 /// parameters (`overrides`, as from `--set`), parses and validates it: the scenario and
@@ -20,14 +20,7 @@ pub fn load_scenario(
     overrides: &BTreeMap<String, f64>,
 ) -> Result<(Scenario, String), ScenarioError> {
     let (text, name) = match path {
-        Some(p) => {
-            let name = p.display().to_string();
-            let text = std::fs::read_to_string(p).map_err(|source| LoadError::Io {
-                path: name.clone(),
-                source,
-            })?;
-            (text, name)
-        }
+        Some(p) => (sim::scenario::read_text(p)?, p.display().to_string()),
         None => (
             DEFAULT_SCENARIO.to_string(),
             DEFAULT_SCENARIO_NAME.to_string(),

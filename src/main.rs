@@ -616,7 +616,7 @@ fn sweep_cmd(
         );
     }
     let name = scenario.display().to_string();
-    let text = std::fs::read_to_string(scenario).with_context(|| format!("cannot read {name}"))?;
+    let text = sim::scenario::read_text(scenario)?;
     // The template's own seed, with its defaults: the first seed of every cell.
     let base = sim::scenario::Template::parse(&text, &name)?.instantiate(&plan.overrides)?;
     plan.seeds = (0..seeds).map(|i| base.seed.wrapping_add(i)).collect();
@@ -888,6 +888,16 @@ fn detector_config(path: Option<&Path>) -> Result<detector::DetectorConfig> {
                 .unwrap_or_default())
         }
         Some(p) => {
+            let limit = detector::config::MAX_FILE_BYTES;
+            if let Ok(m) = std::fs::metadata(p)
+                && m.len() > limit
+            {
+                bail!(
+                    "{}: {} bytes, more than the limit of {limit} bytes (1 MiB) for a detector configuration",
+                    p.display(),
+                    m.len()
+                );
+            }
             let text = std::fs::read_to_string(p)
                 .with_context(|| format!("cannot read {}", p.display()))?;
             Ok(detector::DetectorConfig::from_ron_str(
@@ -1121,13 +1131,10 @@ fn test_cmd(
     let mut used = std::collections::BTreeSet::new();
     for file in &files {
         let name = file.display().to_string();
-        let template = match std::fs::read_to_string(file)
-            .with_context(|| format!("cannot read {name}"))
-            .and_then(|text| Ok(sim::scenario::Template::parse(&text, &name)?))
-        {
+        let template = match sim::scenario::Template::load(file) {
             Ok(t) => t,
             Err(e) => {
-                errors.push(error_text(&e));
+                errors.push(error_text(&e.into()));
                 continue;
             }
         };

@@ -343,3 +343,81 @@ fn config_value_errors_name_the_file_and_line() {
         assert!(!out.exists(), "{args:?}");
     }
 }
+
+/// The documented limits: a scenario file over 64 MiB, more than 20,000 agents and a
+/// detector configuration over 1 MiB are refused by `check` and by the commands that run,
+/// naming the limit, before anything is written.
+#[test]
+fn scenarios_and_configs_beyond_the_limits_are_refused() {
+    let d = scratch("beyond_the_limits");
+    let text = std::fs::read_to_string(data("small-street.ron")).unwrap();
+    let one = "        (class: \"pedestrian\", route: [(500.0, 500.0), (501.0, 500.0)], speed: Constant(1.0)),\n";
+    assert!(text.contains("    agents: [\n"));
+    let many = d.join("many.ron");
+    std::fs::write(
+        &many,
+        text.replace(
+            "    agents: [\n",
+            &format!("    agents: [\n{}", one.repeat(20_000)),
+        ),
+    )
+    .unwrap();
+    // Sparse: the size is refused before anything is read.
+    let huge = d.join("huge.ron");
+    std::fs::File::create(&huge)
+        .unwrap()
+        .set_len((64 << 20) + 1)
+        .unwrap();
+    let out = d.join("out");
+    let o = out.to_str().unwrap();
+    for (file, message) in [
+        (
+            &many,
+            "many.ron:24: agents: 20002 agents, more than the limit of 20000".to_string(),
+        ),
+        (
+            &huge,
+            format!(
+                "{}: 67108865 bytes, more than the limit of 67108864 bytes (64 MiB) for a scenario file",
+                huge.display()
+            ),
+        ),
+    ] {
+        let f = file.to_str().unwrap();
+        for args in [
+            vec!["check", f],
+            vec!["simulate", f, "--out", o],
+            vec!["test", f],
+        ] {
+            let output = run(&args);
+            let err = String::from_utf8_lossy(&output.stderr);
+            assert_eq!(output.status.code(), Some(2), "{args:?}: {err}");
+            assert!(err.contains(&message), "{args:?}: {err}");
+            assert!(!out.exists());
+        }
+    }
+    let config = d.join("config.ron");
+    std::fs::File::create(&config)
+        .unwrap()
+        .set_len((1 << 20) + 1)
+        .unwrap();
+    let street = data("small-street.ron");
+    let output = run(&[
+        "run",
+        street.to_str().unwrap(),
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        o,
+    ]);
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&format!(
+            "{}: 1048577 bytes, more than the limit of 1048576 bytes (1 MiB) for a detector configuration",
+            config.display()
+        )),
+        "{err}"
+    );
+    assert!(!out.exists());
+}

@@ -1067,6 +1067,10 @@ fn field_line(text: &str, path: &str) -> Option<usize> {
     }
 }
 
+/// The largest detector configuration file that is read, bytes: 1 MiB (every setting
+/// written out takes under 4 KB).
+pub const MAX_FILE_BYTES: u64 = 1 << 20;
+
 /// A configuration that could not be read or does not make sense.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {

@@ -20,6 +20,17 @@ pub enum LoadError {
         /// The cause.
         source: std::io::Error,
     },
+    /// The file is larger than [`super::MAX_FILE_BYTES`].
+    #[error(
+        "{path}: {bytes} bytes, more than the limit of {limit} bytes (64 MiB) for a scenario file",
+        limit = super::MAX_FILE_BYTES
+    )]
+    TooLarge {
+        /// The file.
+        path: String,
+        /// Its size (at least), bytes.
+        bytes: u64,
+    },
     /// A parameter override does not fit the scenario.
     #[error("{path}: {message}")]
     Parameter {
@@ -88,10 +99,36 @@ pub fn parse_and_validate(text: &str, name: &str) -> Result<Scenario, ScenarioEr
 
 fn read(path: &Path) -> Result<(String, String), LoadError> {
     let name = path.display().to_string();
-    match std::fs::read_to_string(path) {
-        Ok(text) => Ok((text, name)),
-        Err(source) => Err(LoadError::Io { path: name, source }),
+    Ok((read_text(path)?, name))
+}
+
+/// Reads a scenario file's text, refusing one larger than [`super::MAX_FILE_BYTES`]
+/// before reading it (and a pipe or growing file as soon as it passes the limit).
+pub fn read_text(path: &Path) -> Result<String, LoadError> {
+    use std::io::Read as _;
+    let name = || path.display().to_string();
+    let io = |source| LoadError::Io {
+        path: name(),
+        source,
+    };
+    let limit = super::MAX_FILE_BYTES;
+    let file = std::fs::File::open(path).map_err(io)?;
+    let size = file.metadata().map_err(io)?.len();
+    if size > limit {
+        return Err(LoadError::TooLarge {
+            path: name(),
+            bytes: size,
+        });
     }
+    let mut text = String::new();
+    let read = file.take(limit + 1).read_to_string(&mut text).map_err(io)?;
+    if read as u64 > limit {
+        return Err(LoadError::TooLarge {
+            path: name(),
+            bytes: read as u64,
+        });
+    }
+    Ok(text)
 }
 
 /// ron's messages start with a capital ("Expected comma"); in `file:line:col: message`

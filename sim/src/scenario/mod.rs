@@ -15,7 +15,9 @@ mod params;
 mod source_lines;
 mod validate;
 
-pub use load::{LoadError, ScenarioError, load, load_and_validate, parse, parse_and_validate};
+pub use load::{
+    LoadError, ScenarioError, load, load_and_validate, parse, parse_and_validate, read_text,
+};
 pub use params::{Reference, Template, parse_override};
 pub use validate::{Issue, ValidationErrors, validate, validate_source};
 
@@ -29,6 +31,15 @@ use crate::sensor::SensorConfig;
 /// The longest simulated duration a scenario (or `--duration`) may ask for, seconds: 24 h
 /// of simulated time (at 75 scans/s, 6.5 million scans).
 pub const MAX_DURATION: f64 = 86_400.0;
+
+/// The most agents a scenario may have: 20,000 (the largest generated city, 30 × 30
+/// blocks of heavy traffic, has 6,300; a million took `check` 8–16 s and 569 MB, and
+/// `simulate` 2 GB for one simulated second).
+pub const MAX_AGENTS: usize = 20_000;
+
+/// The largest scenario file that is read, bytes: 64 MiB (the largest generated city is
+/// 14 MB). Larger files are refused before they are parsed.
+pub const MAX_FILE_BYTES: u64 = 64 << 20;
 
 /// What is wrong with `duration` as a simulated duration (positive, finite, at most
 /// [`MAX_DURATION`]), the rule it breaks as the end of a message naming the field; `None`

@@ -215,12 +215,8 @@ impl Template {
 
     /// Reads a scenario file as a template.
     pub fn load(path: &std::path::Path) -> Result<Template, LoadError> {
-        let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| LoadError::Io {
-            path: name.clone(),
-            source,
-        })?;
-        Template::parse(&text, &name)
+        let text = super::read_text(path)?;
+        Template::parse(&text, &path.display().to_string())
     }
 
     /// The declared parameters and their defaults.

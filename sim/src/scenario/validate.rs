@@ -8,6 +8,7 @@
 //! What is checked:
 //! - `duration` positive and at most [`MAX_DURATION`] (24 h); `physics.rate_hz` positive; `truth.moving_speed_threshold`
 //!   finite and not negative;
+//! - at most [`MAX_AGENTS`] agents (20,000);
 //! - every route (agents and ego): at least two finite waypoints; speeds finite and not
 //!   negative, one per segment for `PerSegment` (the closing segment of a looping route
 //!   included); a positive speed needs a route with a length; stops at existing
@@ -29,7 +30,8 @@ use std::fmt;
 use super::source_lines::SourceLines;
 use super::{
     AGENT_CLASSES, Agent, Behaviour, BehaviourConfig, Building, Expectation, Footprint, Furniture,
-    Motion, Parked, Scenario, Shape, SpeedProfile, TrafficLight, Trigger, duration_problem,
+    MAX_AGENTS, Motion, Parked, Scenario, Shape, SpeedProfile, TrafficLight, Trigger,
+    duration_problem,
 };
 use crate::agents::traffic::start_pose;
 use crate::agents::{Path, Trajectory};
@@ -160,8 +162,19 @@ fn check(scenario: &Scenario) -> Vec<Issue> {
 
     issues.0.append(&mut world_issues.0);
     check_lights(&scenario.world.traffic_lights, &mut issues);
-    for (index, agent) in scenario.agents.iter().enumerate() {
-        check_agent(agent, &format!("agents[{index}]"), &obstacles, &mut issues);
+    if scenario.agents.len() > MAX_AGENTS {
+        // Not checked one by one: that alone would take seconds.
+        issues.push(
+            "agents",
+            format!(
+                "{} agents, more than the limit of {MAX_AGENTS}",
+                scenario.agents.len()
+            ),
+        );
+    } else {
+        for (index, agent) in scenario.agents.iter().enumerate() {
+            check_agent(agent, &format!("agents[{index}]"), &obstacles, &mut issues);
+        }
     }
 
     let threshold = scenario.truth.moving_speed_threshold;
