@@ -21,7 +21,7 @@ use std::path::Path;
 
 use mcap::records::Record;
 use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
-use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader};
+use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader, SummaryReaderOptions};
 
 use super::ros2::{LASER_SCAN_TYPE, LaserScanMsg};
 use super::tf::{TF_TYPE, TfTree, decode_tf};
@@ -116,7 +116,14 @@ fn checked_reading() -> LinearReaderOptions {
         .with_prevalidate_chunk_crcs(true)
         .with_validate_data_section_crc(true)
         .with_validate_summary_section_crc(true)
+        .with_record_length_limit(MAX_RECORD_BYTES)
 }
+
+/// The longest MCAP record (and chunk, compressed or not) that is read, bytes: 256 MiB,
+/// far above any chunk a recorder writes (rosbag2's default is 768 KiB) and a LaserScan
+/// of [`super::MAX_BEAMS`] beams. Without a limit, a corrupt length field made the
+/// reader allocate what the field said (exabytes) and abort.
+pub const MAX_RECORD_BYTES: usize = 256 << 20;
 
 /// Topic → schema name of every channel in the file's summary; `None` when the file has no
 /// summary section.
@@ -132,7 +139,11 @@ fn summary_topics(
         path: name.to_owned(),
         source,
     };
-    let mut reader = SummaryReader::new();
+    let mut options = SummaryReaderOptions::default().with_record_length_limit(MAX_RECORD_BYTES);
+    if let Ok(m) = file.metadata() {
+        options = options.with_file_size(m.len());
+    }
+    let mut reader = SummaryReader::new_with_options(options);
     while let Some(event) = reader.next_event() {
         match event.map_err(mcap_error)? {
             SummaryReadEvent::ReadRequest(need) => {
