@@ -30,14 +30,6 @@ impl Registry {
         temporaries.remove(temporary);
         result
     }
-
-    fn remove_all(&self) -> MutexGuard<'_, BTreeSet<PathBuf>> {
-        let temporaries = self.lock();
-        for path in temporaries.iter() {
-            remove(path);
-        }
-        temporaries
-    }
 }
 
 static REGISTRY: Registry = Registry::new();
@@ -62,8 +54,13 @@ pub(crate) fn settle<T>(temporary: &Path, put_in_place: impl FnOnce() -> T) -> T
 /// For the signal handler: removes every registered temporary and returns the lock, to
 /// be held until the process exits, so that no temporary is created or renamed after.
 pub fn remove_temporaries() -> MutexGuard<'static, BTreeSet<PathBuf>> {
+    let held = REGISTRY.lock();
+    // Set with the lock held: whoever sees it waits in [`wait_if_interrupted`] until exit.
     INTERRUPTED.store(true, Ordering::SeqCst);
-    REGISTRY.remove_all()
+    for path in held.iter() {
+        remove(path);
+    }
+    held
 }
 
 /// Whether the process is being interrupted (its errors are then the interruption's
@@ -118,7 +115,10 @@ mod tests {
         registry
             .settle(&done, || std::fs::rename(&done, d.join("b.json")))
             .unwrap();
-        let held = registry.remove_all();
+        let held = registry.lock();
+        for path in held.iter() {
+            remove(path);
+        }
         assert!(!staging.exists() && !file.exists());
         assert!(d.join("b.json").exists());
         assert_eq!(held.len(), 2);
