@@ -3,6 +3,10 @@
 //! overall, by class and by range band, on the small street with random seeds,
 //! durations, agent speeds and gating certainties. The count is taken independently from
 //! the simulator's truth, frame by frame.
+//!
+//! Property: moving the whole world (buildings, furniture, parked cars, agents' and the
+//! ego's routes) by any whole number of metres up to 2 km changes no cluster's labels or
+//! scores in any frame, and no count.
 
 mod common;
 
@@ -105,5 +109,99 @@ proptest! {
             prop_assert_eq!(tally.per_class.values().map(tp_fn).sum::<u64>(), count.from_truth);
             prop_assert_eq!(tally.per_band.iter().map(tp_fn).sum::<u64>(), count.from_truth);
         }
+    }
+}
+
+/// A cluster's labels (probabilistic/deterministic), score and displacement.
+type ClusterLabels = (String, Option<f64>, Option<f64>);
+
+/// Every cluster's labels and scores, frame by frame, and the frame's counts.
+#[derive(Default)]
+struct Labels(Vec<(Vec<ClusterLabels>, Counts, Counts)>);
+
+impl FrameObserver for Labels {
+    fn frame(
+        &mut self,
+        _: &sim::Frame,
+        result: &detector::FrameResult,
+        score: &FrameScore,
+        _: Option<&run::RegistrationError>,
+    ) {
+        let clusters = result
+            .clusters
+            .iter()
+            .map(|c| {
+                (
+                    format!("{:?}/{:?}", c.label, c.label_deterministic),
+                    c.score,
+                    c.displacement,
+                )
+            })
+            .collect();
+        self.0
+            .push((clusters, score.probabilistic, score.deterministic));
+    }
+}
+
+/// The small street moved by (dx, dy): every building, piece of furniture, parked car,
+/// agent route and the ego's route.
+fn moved(dx: f64, dy: f64) -> sim::Scenario {
+    let text = std::fs::read_to_string(common::data("small-street.ron")).unwrap();
+    let mut s = sim::scenario::parse(&text, "small-street.ron").unwrap();
+    let shift = |p: &mut [f64; 2]| {
+        p[0] += dx;
+        p[1] += dy;
+    };
+    for b in &mut s.world.buildings {
+        match &mut b.footprint {
+            sim::scenario::Footprint::Rect { center, .. } => shift(center),
+            sim::scenario::Footprint::Polygon(points) => points.iter_mut().for_each(shift),
+        }
+    }
+    s.world
+        .furniture
+        .iter_mut()
+        .for_each(|f| shift(&mut f.position));
+    s.world
+        .parked
+        .iter_mut()
+        .for_each(|p| shift(&mut p.position));
+    assert!(s.world.traffic_lights.is_empty());
+    for a in &mut s.agents {
+        a.route.iter_mut().for_each(shift);
+    }
+    s.ego.route.iter_mut().for_each(shift);
+    s
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: 8,
+        failure_persistence: None,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(16),
+        ..ProptestConfig::default()
+    })]
+
+    /// Moving the whole world leaves every label, score and count unchanged.
+    #[test]
+    fn moving_the_world_changes_no_label_or_score(
+        dx in -2000i32..2000,
+        dy in -2000i32..2000,
+        seed in any::<u64>(),
+    ) {
+        let options = RunOptions {
+            sim: sim::SimOptions { seed: Some(seed), duration: Some(1.5) },
+            ..RunOptions::default()
+        };
+        let mut here = Labels::default();
+        let a = run::run(&moved(0.0, 0.0), &options, &mut here).unwrap();
+        let mut there = Labels::default();
+        let b = run::run(&moved(f64::from(dx), f64::from(dy)), &options, &mut there).unwrap();
+        prop_assert_eq!(here.0.len(), there.0.len());
+        for (i, (x, y)) in here.0.iter().zip(&there.0).enumerate() {
+            prop_assert_eq!(x, y, "frame {}", i);
+        }
+        prop_assert_eq!(&a.scorer.probabilistic.tally, &b.scorer.probabilistic.tally);
+        prop_assert_eq!(&a.scorer.deterministic.tally, &b.scorer.deterministic.tally);
     }
 }
