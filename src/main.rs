@@ -373,6 +373,7 @@ fn exit_cleanly_on_signals() {}
 /// The error and its causes, `: `-separated, each cause once: most library errors already
 /// name their cause in their message (`{path}: {source}`), and repeating it would only
 /// make the line longer.
+/// Paths inside an output's hidden staging directory are written as the output's own.
 fn error_text(e: &anyhow::Error) -> String {
     let mut text = e.to_string();
     for cause in e.chain().skip(1) {
@@ -382,7 +383,7 @@ fn error_text(e: &anyhow::Error) -> String {
             text.push_str(&cause);
         }
     }
-    text
+    urbanscan::output::staging::user_paths(&text)
 }
 
 fn dispatch(command: Command) -> Result<(), Failure> {

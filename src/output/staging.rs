@@ -84,6 +84,31 @@ impl StagingDir {
     }
 }
 
+/// `text` (an error message) with every staging directory of this process
+/// (`DIR/.NAME.partial-PID`) written as the destination it stands for (`DIR/NAME`), so
+/// that a message about a file being written names the user's path, never the temporary.
+pub fn user_paths(text: &str) -> String {
+    let suffix = format!(".partial-{}", std::process::id());
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(at) = rest.find(&suffix) {
+        let end = at + suffix.len();
+        // The temporary ends there only if no digit follows (PID 12 is not PID 123).
+        let whole = !rest[end..].starts_with(|c: char| c.is_ascii_digit());
+        let start = rest[..at].rfind(['/', ' ', '\'']).map_or(0, |i| i + 1);
+        match rest.get(start..at) {
+            Some(component) if whole && component.len() > 1 && component.starts_with('.') => {
+                out.push_str(&rest[..start]);
+                out.push_str(&component[1..]);
+            }
+            _ => out.push_str(&rest[..end]),
+        }
+        rest = &rest[end..];
+    }
+    out.push_str(rest);
+    out
+}
+
 fn is_ours(dir: &Path) -> bool {
     dir.is_dir() && MARKERS.iter().any(|m| dir.join(m).is_file())
 }
@@ -94,5 +119,43 @@ impl Drop for StagingDir {
             let _ = std::fs::remove_dir_all(&self.staging);
             super::interrupt::unregister(&self.staging);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_name_the_destination_not_the_staging_directory() {
+        let pid = std::process::id();
+        let text = format!(
+            "/data/.out.partial-{pid}/scans.parquet: No space left on device (os error 28); .run-x.partial-{pid}/report.json"
+        );
+        assert_eq!(
+            user_paths(&text),
+            "/data/out/scans.parquet: No space left on device (os error 28); run-x/report.json"
+        );
+        // Other processes' temporaries, other PIDs and other names stay as they are.
+        for other in [
+            format!("/d/.out.partial-{pid}7/x"),
+            format!("/d/out.partial-{pid}/x"),
+            "/d/.out.partial-1/x".to_string(),
+            "results.csv.partial".to_string(),
+        ] {
+            assert_eq!(user_paths(&other), other);
+        }
+        let staging =
+            StagingDir::new(&std::env::temp_dir().join(format!("urbanscan-user-paths-{pid}")))
+                .unwrap();
+        let inside = staging.path("manifest.json").display().to_string();
+        assert_eq!(
+            user_paths(&inside),
+            staging
+                .destination()
+                .join("manifest.json")
+                .display()
+                .to_string()
+        );
     }
 }
