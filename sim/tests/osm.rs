@@ -638,3 +638,77 @@ fn the_imported_city_simulates() {
         "only {moving_seen} moving-object sightings"
     );
 }
+
+/// Protocol-buffer field `field` holding `bytes` (wire type 2).
+fn pb_bytes(field: u32, bytes: &[u8]) -> Vec<u8> {
+    let mut out = pb_varint(u64::from(field << 3 | 2));
+    out.extend(pb_varint(bytes.len() as u64));
+    out.extend(bytes);
+    out
+}
+
+fn pb_varint(mut v: u64) -> Vec<u8> {
+    let mut out = Vec::new();
+    loop {
+        let byte = (v & 0x7f) as u8;
+        v >>= 7;
+        if v == 0 {
+            out.push(byte);
+            return out;
+        }
+        out.push(byte | 0x80);
+    }
+}
+
+/// A PBF file of one OSMData blob holding one relation whose only member has the type
+/// number `member_type` (0 node, 1 way, 2 relation; anything else is malformed).
+fn pbf_with_relation_member_type(member_type: u64) -> Vec<u8> {
+    let mut relation = vec![0x08, 0x01]; // id 1
+    relation.extend(pb_bytes(8, &[0])); // roles_sid [0]
+    relation.extend(pb_bytes(9, &[0x0a])); // memids [5] (zigzag)
+    relation.extend(pb_bytes(10, &pb_varint(member_type))); // types
+    let group = pb_bytes(4, &relation);
+    let mut block = pb_bytes(1, &pb_bytes(1, b"")); // string table [""]
+    block.extend(pb_bytes(2, &group));
+    let blob = pb_bytes(1, &block); // raw
+    let mut header = pb_bytes(1, b"OSMData");
+    header.push(3 << 3); // datasize
+    header.extend(pb_varint(blob.len() as u64));
+    let mut file = (header.len() as u32).to_be_bytes().to_vec();
+    file.extend(header);
+    file.extend(blob);
+    file
+}
+
+/// Regression: osmpbf unwraps a relation member's type, so a file with an unknown type
+/// (7) crashed the import with a panic. Contained: an error naming the file and blob.
+#[test]
+fn a_relation_member_of_an_unknown_type_is_an_error_not_a_panic() {
+    let dir = std::env::temp_dir().join(format!("sim-osm-malformed-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // The hand-made file is read: with a valid type, the import gets as far as finding
+    // nothing to build.
+    let valid = dir.join("valid.osm.pbf");
+    std::fs::write(&valid, pbf_with_relation_member_type(1)).unwrap();
+    let error = import(&valid, &ImportOptions::default()).unwrap_err();
+    assert!(
+        !matches!(
+            error,
+            sim::osm::OsmError::Read { .. } | sim::osm::OsmError::Malformed { .. }
+        ),
+        "{error}"
+    );
+    let bad = dir.join("bad.osm.pbf");
+    std::fs::write(&bad, pbf_with_relation_member_type(7)).unwrap();
+    let error = import(&bad, &ImportOptions::default()).unwrap_err();
+    assert!(
+        matches!(error, sim::osm::OsmError::Malformed { blob: 0, .. }),
+        "{error}"
+    );
+    let text = error.to_string();
+    assert!(
+        text.contains("bad.osm.pbf") && text.contains("malformed OSM data in blob 0"),
+        "{text}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

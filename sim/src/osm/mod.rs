@@ -164,6 +164,17 @@ pub enum OsmError {
         /// What the PBF reader said.
         source: osmpbf::Error,
     },
+    /// The PBF reader (`osmpbf`) panicked on malformed data (it unwraps, for one, a
+    /// relation member of an unknown type): contained and reported.
+    #[error("{}: malformed OSM data in blob {blob}: {message}", path.display())]
+    Malformed {
+        /// The file.
+        path: PathBuf,
+        /// The index of the blob, from 0.
+        blob: usize,
+        /// What the reader's panic said.
+        message: String,
+    },
     /// The options are not usable.
     #[error("{}: {message}", path.display())]
     Options {

@@ -80,21 +80,65 @@ pub(crate) fn read(path: &Path) -> Result<OsmData, OsmError> {
     };
     let reader = BlobReader::from_path(path).map_err(read_error)?;
     let mut data = OsmData::default();
-    for blob in reader {
+    for (index, blob) in reader.enumerate() {
         let blob = blob.map_err(read_error)?;
-        match blob.decode().map_err(read_error)? {
-            BlobDecode::OsmHeader(header) => {
-                if let Some(b) = header.bbox() {
-                    data.header_bbox = Some([b.left, b.bottom, b.right, b.top]);
+        // osmpbf panics on some malformed data (an unknown relation member type, say):
+        // contained here, so that a bad file is an error, never a crash.
+        let decoded = contained(|| -> Result<(), osmpbf::Error> {
+            match blob.decode()? {
+                BlobDecode::OsmHeader(header) => {
+                    if let Some(b) = header.bbox() {
+                        data.header_bbox = Some([b.left, b.bottom, b.right, b.top]);
+                    }
                 }
+                BlobDecode::OsmData(block) => {
+                    block.for_each_element(|element| add(&mut data, element));
+                }
+                BlobDecode::Unknown(_) => {}
             }
-            BlobDecode::OsmData(block) => {
-                block.for_each_element(|element| add(&mut data, element));
+            Ok(())
+        });
+        match decoded {
+            Ok(result) => result.map_err(read_error)?,
+            Err(message) => {
+                return Err(OsmError::Malformed {
+                    path: path.to_path_buf(),
+                    blob: index,
+                    message,
+                });
             }
-            BlobDecode::Unknown(_) => {}
         }
     }
     Ok(data)
+}
+
+thread_local! {
+    /// Set while [`contained`] runs: its panics are reported as errors, not printed.
+    static CONTAINING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Runs `f`, turning a panic into `Err(its message)`. The panic is not printed (the
+/// panic hook, wrapped once, stays silent on this thread while `f` runs).
+fn contained<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    static QUIET_HOOK: std::sync::Once = std::sync::Once::new();
+    QUIET_HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !CONTAINING.with(std::cell::Cell::get) {
+                previous(info);
+            }
+        }));
+    });
+    CONTAINING.with(|c| c.set(true));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    CONTAINING.with(|c| c.set(false));
+    result.map_err(|payload| {
+        payload
+            .downcast_ref::<&str>()
+            .map(|s| (*s).to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "the OSM reader failed".to_string())
+    })
 }
 
 fn add(data: &mut OsmData, element: Element<'_>) {
