@@ -32,9 +32,10 @@ fn interrupt(args: &[&str], signal: &str, started: impl Fn() -> bool) -> Output 
         assert!(Instant::now() < give_up, "{args:?} never started writing");
         std::thread::sleep(Duration::from_millis(5));
     }
-    let kill = std::process::Command::new("kill")
-        .arg(format!("-{signal}"))
-        .arg(child.id().to_string())
+    // The shell's own `kill`: no kill binary needed.
+    let kill = std::process::Command::new("sh")
+        .arg("-c")
+        .arg(format!("kill -{signal} {}", child.id()))
         .status()
         .unwrap();
     assert!(kill.success());
