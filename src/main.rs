@@ -320,7 +320,12 @@ impl<E: Into<anyhow::Error>> From<E> for Failure {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match dispatch(cli.command) {
+    exit_cleanly_on_signals();
+    let result = dispatch(cli.command);
+    // An interruption's handler removes the temporaries and exits (128 + the signal);
+    // errors caused by the removal are not reported.
+    urbanscan::output::interrupt::wait_if_interrupted();
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Check(message)) => {
             eprintln!("{message}");
@@ -333,9 +338,42 @@ fn main() -> ExitCode {
     }
 }
 
+/// On SIGINT or SIGTERM, removes the temporaries being written (the hidden staging
+/// directories and `.partial` files; finished files and caches stay) and exits with
+/// status 128 + the signal's number, as a shell reports a process the signal ended.
+#[cfg(unix)]
+fn exit_cleanly_on_signals() {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let mut signals = match signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!(
+                "warning: cannot handle SIGINT and SIGTERM ({e}): an interruption may leave temporaries behind"
+            );
+            return;
+        }
+    };
+    std::thread::spawn(move || {
+        if let Some(signal) = signals.forever().next() {
+            let _held = urbanscan::output::interrupt::remove_temporaries();
+            let name = if signal == SIGINT {
+                "SIGINT"
+            } else {
+                "SIGTERM"
+            };
+            eprintln!("interrupted ({name}): temporaries removed, finished files kept");
+            std::process::exit(128 + signal);
+        }
+    });
+}
+
+#[cfg(not(unix))]
+fn exit_cleanly_on_signals() {}
+
 /// The error and its causes, `: `-separated, each cause once: most library errors already
 /// name their cause in their message (`{path}: {source}`), and repeating it would only
 /// make the line longer.
+/// Paths inside an output's hidden staging directory are written as the output's own.
 fn error_text(e: &anyhow::Error) -> String {
     let mut text = e.to_string();
     for cause in e.chain().skip(1) {
@@ -345,7 +383,7 @@ fn error_text(e: &anyhow::Error) -> String {
             text.push_str(&cause);
         }
     }
-    text
+    urbanscan::output::staging::user_paths(&text)
 }
 
 fn dispatch(command: Command) -> Result<(), Failure> {
@@ -579,7 +617,7 @@ fn sweep_cmd(
         );
     }
     let name = scenario.display().to_string();
-    let text = std::fs::read_to_string(scenario).with_context(|| format!("cannot read {name}"))?;
+    let text = sim::scenario::read_text(scenario)?;
     // The template's own seed, with its defaults: the first seed of every cell.
     let base = sim::scenario::Template::parse(&text, &name)?.instantiate(&plan.overrides)?;
     plan.seeds = (0..seeds).map(|i| base.seed.wrapping_add(i)).collect();
@@ -588,7 +626,7 @@ fn sweep_cmd(
         detector: detector_config(config)?,
         scoring: Default::default(),
     };
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    urbanscan::output::create_dir_all(out)?;
     let cells =
         plan.ego_speeds_kmh.len() * plan.target_speeds_kmh.len() * plan.scan_rates_hz.len().max(1);
     let mine = (0..cells)
@@ -673,8 +711,7 @@ fn import_osm_cmd(
     let scenario = &import.scenario;
     match out {
         Some(path) => {
-            urbanscan::testing::write_atomically(path, &text)
-                .with_context(|| format!("cannot write {}", path.display()))?;
+            urbanscan::testing::write_atomically(path, &text)?;
             eprintln!(
                 "{}: {} buildings, {} furniture, {} parked cars, {} agents, ego route {:.0} s -> {}",
                 scenario.name,
@@ -730,8 +767,7 @@ fn generate_cmd(
     let text = sim::generate::to_ron(&scenario);
     match out {
         Some(path) => {
-            urbanscan::testing::write_atomically(path, &text)
-                .with_context(|| format!("cannot write {}", path.display()))?;
+            urbanscan::testing::write_atomically(path, &text)?;
             eprintln!(
                 "{}: {} buildings, {} agents, {} parked cars, {} traffic lights, {:.0} s -> {}",
                 scenario.name,
@@ -853,6 +889,16 @@ fn detector_config(path: Option<&Path>) -> Result<detector::DetectorConfig> {
                 .unwrap_or_default())
         }
         Some(p) => {
+            let limit = detector::config::MAX_FILE_BYTES;
+            if let Ok(m) = std::fs::metadata(p)
+                && m.len() > limit
+            {
+                bail!(
+                    "{}: {} bytes, more than the limit of {limit} bytes (1 MiB) for a detector configuration",
+                    p.display(),
+                    m.len()
+                );
+            }
             let text = std::fs::read_to_string(p)
                 .with_context(|| format!("cannot read {}", p.display()))?;
             Ok(detector::DetectorConfig::from_ron_str(
@@ -1086,13 +1132,10 @@ fn test_cmd(
     let mut used = std::collections::BTreeSet::new();
     for file in &files {
         let name = file.display().to_string();
-        let template = match std::fs::read_to_string(file)
-            .with_context(|| format!("cannot read {name}"))
-            .and_then(|text| Ok(sim::scenario::Template::parse(&text, &name)?))
-        {
+        let template = match sim::scenario::Template::load(file) {
             Ok(t) => t,
             Err(e) => {
-                errors.push(error_text(&e));
+                errors.push(error_text(&e.into()));
                 continue;
             }
         };
@@ -1127,8 +1170,7 @@ fn test_cmd(
     print!("{}", urbanscan::testing::table(&results));
     print!("{}", urbanscan::testing::failures(&results));
     if let Some(path) = junit {
-        urbanscan::testing::write_atomically(path, &urbanscan::testing::junit(&results))
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        urbanscan::testing::write_atomically(path, &urbanscan::testing::junit(&results))?;
     }
     let checks: usize = results.iter().map(|r| r.checks.len()).sum();
     let failed: usize = results
