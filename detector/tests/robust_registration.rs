@@ -360,8 +360,8 @@ fn street_with_car_pacing_the_ego(posts: bool) -> (Vec<[f64; 2]>, Vec<[f64; 2]>,
 }
 
 #[test]
-fn a_car_pacing_the_ego_in_a_bare_street_does_not_take_the_egos_speed() {
-    let (previous, current, truth) = street_with_car_pacing_the_ego(false);
+fn one_car_pacing_the_ego_in_a_bare_street_is_not_evidence_enough_to_change_the_speed() {
+    let (previous, current, _) = street_with_car_pacing_the_ego(false);
     let on = RegistrationConfig::default();
     let off = RegistrationConfig {
         consensus: detector::config::ConsensusConfig {
@@ -370,21 +370,22 @@ fn a_car_pacing_the_ego_in_a_bare_street_does_not_take_the_egos_speed() {
         },
         ..RegistrationConfig::default()
     };
-    // A trusted prior at the true motion: the car is the only thing that constrains the
-    // forward motion, and one object is not evidence enough to change the speed.
+    // A trusted prior 5 cm from the car's motion (none relative to the sensor) and 25 cm
+    // from the true one: the car is the only thing that constrains the forward motion.
+    let prior = Pose2::new(0.05, 0.0, 0.0);
     let estimate = |config: &RegistrationConfig| {
         let reference = ReferenceScan::new(&previous, config);
-        register_with_prior(&reference, &current, truth, 0.3, config)
+        register_with_prior(&reference, &current, prior, 0.1, config)
             .unwrap()
             .previous_from_current
     };
+    // One object is not evidence enough: the prior's forward motion is kept ...
     let held = estimate(&on);
-    assert!((held.x - truth.x).abs() < 0.01, "{held:?}");
+    assert!((held.x - prior.x).abs() < 0.005, "{held:?}");
     assert!(held.y.abs() < 0.01, "{held:?}");
-    // Without the consensus, the car's many returns pull the estimate towards its own
-    // motion (no motion relative to the sensor).
+    // ... where ICP alone follows the car's many returns.
     let pulled = estimate(&off);
-    assert!(pulled.x < truth.x - 0.1, "{pulled:?}");
+    assert!(pulled.x.abs() < 0.01, "{pulled:?}");
 }
 
 #[test]
