@@ -1,0 +1,10 @@
+//! CDR decoding of the two ROS 2 messages read from MCAP: `sensor_msgs/LaserScan` and
+//! `tf2_msgs/TFMessage`.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| {
+    let _ = detector::io::ros2::LaserScanMsg::decode(data);
+    let _ = detector::io::tf::decode_tf(data);
+});

@@ -1,0 +1,37 @@
+//! The MCAP reader (summary, chunks, CRCs, CDR LaserScan and TF) on arbitrary bytes. It
+//! reads files only, so the input goes through a file (in /dev/shm when there is one).
+#![no_main]
+
+use std::path::PathBuf;
+use std::sync::OnceLock;
+
+use detector::io::{MAX_BEAMS, open_recording};
+use libfuzzer_sys::fuzz_target;
+
+fn path() -> &'static PathBuf {
+    static PATH: OnceLock<PathBuf> = OnceLock::new();
+    PATH.get_or_init(|| {
+        let shm = std::path::Path::new("/dev/shm");
+        let dir = if shm.is_dir() {
+            shm.to_path_buf()
+        } else {
+            std::env::temp_dir()
+        };
+        dir.join(format!("urbanscan-fuzz-{}.mcap", std::process::id()))
+    })
+}
+
+fuzz_target!(|data: &[u8]| {
+    let path = path();
+    if std::fs::write(path, data).is_err() {
+        return;
+    }
+    if let Ok(recording) = open_recording(path, None) {
+        for scan in recording.take(10_000).flatten() {
+            let s = &scan.scan;
+            assert!(s.stamp.is_finite());
+            assert!(s.angle_increment.is_finite() && s.angle_increment != 0.0);
+            assert!(s.ranges.len() <= MAX_BEAMS);
+        }
+    }
+});

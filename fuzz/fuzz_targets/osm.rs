@@ -1,0 +1,34 @@
+//! OSM PBF import on arbitrary bytes (through a file: the importer reads files). A panic
+//! inside `osmpbf` must come back as an error, never abort.
+#![no_main]
+
+use std::path::PathBuf;
+use std::sync::OnceLock;
+
+use libfuzzer_sys::fuzz_target;
+use sim::osm::{ImportOptions, TrafficLevel, import};
+
+fn path() -> &'static PathBuf {
+    static PATH: OnceLock<PathBuf> = OnceLock::new();
+    PATH.get_or_init(|| {
+        let shm = std::path::Path::new("/dev/shm");
+        let dir = if shm.is_dir() {
+            shm.to_path_buf()
+        } else {
+            std::env::temp_dir()
+        };
+        dir.join(format!("urbanscan-fuzz-{}.osm.pbf", std::process::id()))
+    })
+}
+
+fuzz_target!(|data: &[u8]| {
+    let path = path();
+    if std::fs::write(path, data).is_err() {
+        return;
+    }
+    let options = ImportOptions {
+        traffic: TrafficLevel::Light,
+        ..ImportOptions::default()
+    };
+    let _ = import(path, &options);
+});
