@@ -228,3 +228,18 @@ fn an_mcap_record_longer_than_the_limit_is_an_error() {
         other => panic!("{other:?}"),
     }
 }
+
+/// The inputs the fuzz campaign (`fuzz/`, `scripts/fuzz.sh`) found crashing, kept in
+/// `tests/data/fuzz/`: each must give an error, not a panic.
+#[test]
+fn fuzz_findings_are_errors() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fuzz");
+    // An uncompressed chunk whose record runs past the chunk's end: the mcap crate's
+    // reader subtracted with overflow (a panic in debug builds).
+    let path = dir.join("mcap-record-longer-than-chunk.mcap");
+    let failed = match open_recording(&path, None) {
+        Err(_) => true,
+        Ok(recording) => recording.take(10_000).any(|scan| scan.is_err()),
+    };
+    assert!(failed, "{} was read without an error", path.display());
+}

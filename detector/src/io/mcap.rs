@@ -144,7 +144,12 @@ fn summary_topics(
         options = options.with_file_size(m.len());
     }
     let mut reader = SummaryReader::new_with_options(options);
-    while let Some(event) = reader.next_event() {
+    while let Some(event) =
+        contained(|| reader.next_event()).map_err(|message| ReadError::Mcap {
+            path: name.to_owned(),
+            message: format!("summary: malformed MCAP (the reader failed: {message})"),
+        })?
+    {
         match event.map_err(mcap_error)? {
             SummaryReadEvent::ReadRequest(need) => {
                 let n = file.read(reader.insert(need)).map_err(io_error)?;
@@ -172,6 +177,37 @@ fn summary_topics(
     }))
 }
 
+thread_local! {
+    /// Set while [`contained`] runs: its panics are reported as errors, not printed.
+    static CONTAINING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Runs `f` (a call into the `mcap` crate), turning a panic into `Err(its message)`: its
+/// sans-io readers have panicked on malformed files (an integer overflow on a record
+/// longer than its chunk, found by `fuzz/` target `mcap`). The panic is not printed (the
+/// panic hook, wrapped once, stays silent on this thread while `f` runs).
+fn contained<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    static QUIET_HOOK: std::sync::Once = std::sync::Once::new();
+    QUIET_HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !CONTAINING.with(std::cell::Cell::get) {
+                previous(info);
+            }
+        }));
+    });
+    let was = CONTAINING.with(|c| c.replace(true));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    CONTAINING.with(|c| c.set(was));
+    result.map_err(|payload| {
+        payload
+            .downcast_ref::<&str>()
+            .map(|s| (*s).to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "the MCAP reader panicked".to_string())
+    })
+}
+
 impl McapScanReader {
     /// The topic being read.
     pub fn topic(&self) -> &str {
@@ -186,7 +222,17 @@ impl McapScanReader {
     }
 
     fn step(&mut self) -> Option<Result<Step, ReadError>> {
-        let event = match self.reader.next_event()? {
+        let reader = &mut self.reader;
+        let event = match contained(|| reader.next_event()) {
+            Ok(event) => event?,
+            Err(message) => {
+                return Some(Err(ReadError::Mcap {
+                    path: self.name.clone(),
+                    message: format!("malformed MCAP (the reader failed: {message})"),
+                }));
+            }
+        };
+        let event = match event {
             Ok(event) => event,
             Err(e) => {
                 let message = match e {
