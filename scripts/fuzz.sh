@@ -59,8 +59,10 @@ for target in "${targets[@]}"; do
     cov=$(sed -n 's/.* cov: \([0-9]*\).*/\1/p' <<<"$last")
     ft=$(sed -n 's/.* ft: \([0-9]*\).*/\1/p' <<<"$last")
     runs=${runs:-$(sed -n 's/^#\([0-9]*\).*/\1/p' <<<"$last")}
-    secs=${secs:-$seconds}
-    rate=$((${runs:-0} / (secs > 0 ? secs : 1)))
+    rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -1)
+    rate=${rate:-0}
+    # After a crash libFuzzer prints no `Done` line: the time from the runs and the rate.
+    secs=${secs:-$((${runs:-0} / (rate > 0 ? rate : 1)))}
     if [[ $status -eq 0 ]]; then
         result=ok
     else
