@@ -234,12 +234,19 @@ fn an_mcap_record_longer_than_the_limit_is_an_error() {
 #[test]
 fn fuzz_findings_are_errors() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fuzz");
-    // An uncompressed chunk whose record runs past the chunk's end: the mcap crate's
-    // reader subtracted with overflow (a panic in debug builds).
-    let path = dir.join("mcap-record-longer-than-chunk.mcap");
-    let failed = match open_recording(&path, None) {
-        Err(_) => true,
-        Ok(recording) => recording.take(10_000).any(|scan| scan.is_err()),
-    };
-    assert!(failed, "{} was read without an error", path.display());
+    for name in [
+        // An uncompressed chunk whose record runs past the chunk's end: the mcap crate's
+        // reader subtracted with overflow (a panic in debug builds).
+        "mcap-record-longer-than-chunk.mcap",
+        // An attachment record shorter than its header: the mcap crate's record parser
+        // sliced out of bounds.
+        "mcap-short-attachment.mcap",
+    ] {
+        let path = dir.join(name);
+        let failed = match open_recording(&path, None) {
+            Err(_) => true,
+            Ok(recording) => recording.take(10_000).any(|scan| scan.is_err()),
+        };
+        assert!(failed, "{} was read without an error", path.display());
+    }
 }

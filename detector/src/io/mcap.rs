@@ -185,7 +185,8 @@ thread_local! {
 /// Runs `f` (a call into the `mcap` crate), turning a panic into `Err(its message)`: its
 /// sans-io readers have panicked on malformed files (an integer overflow on a record
 /// longer than its chunk, found by `fuzz/` target `mcap`). The panic is not printed (the
-/// panic hook, wrapped once, stays silent on this thread while `f` runs).
+/// panic hook, wrapped once, stays silent on this thread while `f` runs). Also its record
+/// parser: an attachment record shorter than its header sliced out of bounds.
 fn contained<T>(f: impl FnOnce() -> T) -> Result<T, String> {
     static QUIET_HOOK: std::sync::Once = std::sync::Once::new();
     QUIET_HOOK.call_once(|| {
@@ -251,23 +252,27 @@ impl McapScanReader {
         };
         let step = match event {
             LinearReadEvent::ReadRequest(need) => Step::Read(need),
-            LinearReadEvent::Record { opcode, data } => match mcap::parse_record(opcode, data) {
-                Ok(Record::Schema { header, .. }) => Step::Schema(header.id, header.name),
-                Ok(Record::Channel(channel)) => Step::Channel(channel),
-                Ok(Record::Message { header, data })
-                    if self.wanted.contains(&header.channel_id)
-                        || self.tf_channels.contains_key(&header.channel_id) =>
+            LinearReadEvent::Record { opcode, data } => {
+                match contained(|| mcap::parse_record(opcode, data).map_err(|e| e.to_string()))
+                    .and_then(|parsed| parsed)
                 {
-                    Step::Message(header.channel_id, data.into_owned())
+                    Ok(Record::Schema { header, .. }) => Step::Schema(header.id, header.name),
+                    Ok(Record::Channel(channel)) => Step::Channel(channel),
+                    Ok(Record::Message { header, data })
+                        if self.wanted.contains(&header.channel_id)
+                            || self.tf_channels.contains_key(&header.channel_id) =>
+                    {
+                        Step::Message(header.channel_id, data.into_owned())
+                    }
+                    Ok(_) => Step::Other,
+                    Err(e) => {
+                        return Some(Err(ReadError::Mcap {
+                            path: self.name.clone(),
+                            message: format!("malformed record (opcode {opcode:#04x}): {e}"),
+                        }));
+                    }
                 }
-                Ok(_) => Step::Other,
-                Err(e) => {
-                    return Some(Err(ReadError::Mcap {
-                        path: self.name.clone(),
-                        message: format!("malformed record (opcode {opcode:#04x}): {e}"),
-                    }));
-                }
-            },
+            }
         };
         Some(Ok(step))
     }
