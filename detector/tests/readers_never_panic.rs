@@ -228,3 +228,25 @@ fn an_mcap_record_longer_than_the_limit_is_an_error() {
         other => panic!("{other:?}"),
     }
 }
+
+/// The inputs the fuzz campaign (`fuzz/`, `scripts/fuzz.sh`) found crashing, kept in
+/// `tests/data/fuzz/`: each must give an error, not a panic.
+#[test]
+fn fuzz_findings_are_errors() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fuzz");
+    for name in [
+        // An uncompressed chunk whose record runs past the chunk's end: the mcap crate's
+        // reader subtracted with overflow (a panic in debug builds).
+        "mcap-record-longer-than-chunk.mcap",
+        // An attachment record shorter than its header: the mcap crate's record parser
+        // sliced out of bounds.
+        "mcap-short-attachment.mcap",
+    ] {
+        let path = dir.join(name);
+        let failed = match open_recording(&path, None) {
+            Err(_) => true,
+            Ok(recording) => recording.take(10_000).any(|scan| scan.is_err()),
+        };
+        assert!(failed, "{} was read without an error", path.display());
+    }
+}
