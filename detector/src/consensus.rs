@@ -29,6 +29,14 @@
 //! squares over its supporters and ICP is run again from the corrected estimate with a
 //! tight outlier gate, on the returns of the consistent segments only.
 //!
+//! Along a direction fewer than `min_objects` of the chosen correction's supporters
+//! constrain ([`Ballot::object_information`]: the eigenvalues of `Σ u uᵀ` over their
+//! informative directions count the objects), [`crate::register`] keeps the trusted prior's
+//! translation: one car ahead is not evidence enough to change the ego's speed. The prior
+//! is trusted while its expected error is at most `hold_max_spread`; after a failure the
+//! pipeline passes the last motion registered from a trusted prior instead, and a
+//! re-acquisition keeps it only when the two agree in rotation within 5°.
+//!
 //! The cost is linear in the pairs plus quadratic in the (few) segments: the pairs are
 //! ICP's own, so no nearest-neighbour search is repeated.
 

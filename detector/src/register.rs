@@ -58,6 +58,9 @@
 //!   prior and re-acquires).
 //! * **Covariance**: the residual variance times the inverse Hessian at the solution, the
 //!   prior's variance along degenerate directions, and the least-constrained direction.
+//! * **Object consensus** ([`crate::consensus`]): after ICP each segment of the scan votes
+//!   once for the correction it supports, and directions fewer than two objects constrain
+//!   keep the prior, so that a car pacing the ego does not carry the estimate with it.
 
 use std::cell::OnceCell;
 
@@ -894,11 +897,8 @@ impl InlierStatistics {
 /// Smallest over largest eigenvalue of a symmetric positive semi-definite 2×2 matrix
 /// (0 for the zero matrix).
 fn eigenvalue_ratio(matrix: &Matrix2<f64>) -> f64 {
-    let (a, b, c) = (matrix[(0, 0)], matrix[(0, 1)], matrix[(1, 1)]);
-    let half_trace = 0.5 * (a + c);
-    let radius = (0.25 * (a - c) * (a - c) + b * b).sqrt();
-    let largest = half_trace + radius;
-    let smallest = (half_trace - radius).max(0.0);
+    let [(largest, _), (smallest, _)] =
+        consensus::eigen([matrix[(0, 0)], matrix[(0, 1)], matrix[(1, 1)]]);
     if largest > 0.0 && largest.is_finite() {
         smallest / largest
     } else {
