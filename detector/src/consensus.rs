@@ -30,7 +30,7 @@
 //! tight outlier gate, on the returns of the consistent segments only.
 //!
 //! Along a direction fewer than `min_objects` of the chosen correction's supporters
-//! constrain ([`Ballot::object_information`]: the eigenvalues of `Σ u uᵀ` over their
+//! constrain (`Ballot::object_information`: the eigenvalues of `Σ u uᵀ` over their
 //! informative directions count the objects), [`crate::register`] keeps the trusted prior's
 //! translation: one car ahead is not evidence enough to change the ego's speed. The prior
 //! is trusted while its expected error is at most `hold_max_spread`; after a failure the
