@@ -712,3 +712,26 @@ fn a_relation_member_of_an_unknown_type_is_an_error_not_a_panic() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A fuzz finding (RELIABILITY.md, finding 3): one node of a 447-byte extract thousands of
+/// kilometres from the others made the importer's spatial grid file the street segment
+/// under every 25 m cell of its bounding box, over 2 GB. The import now ends (with an
+/// import or an error, whichever the data gives) in bounded memory and time.
+#[test]
+fn a_street_segment_between_far_apart_nodes_is_imported_in_bounded_memory() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/oom-far-node.osm.pbf");
+    let started = std::time::Instant::now();
+    let result = import(
+        &path,
+        &ImportOptions {
+            traffic: TrafficLevel::Light,
+            seed: 1,
+            ..ImportOptions::default()
+        },
+    );
+    // Either outcome is fine; reaching this line (no abort) is the point. The time bound
+    // is generous (the import takes milliseconds) and only catches a return of the
+    // quadratic filing.
+    let _ = result;
+    assert!(started.elapsed().as_secs() < 60);
+}

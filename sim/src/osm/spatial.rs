@@ -10,19 +10,48 @@ use crate::polygon::{self, Outline};
 const CELL: f64 = 25.0;
 
 /// Items (by index) filed under every grid cell their box touches.
+///
+/// A box of more than [`MAX_CELLS`] cells (two nodes thousands of kilometres apart in a
+/// malformed extract) is kept in a list every query returns instead, and a query box of
+/// more than that many cells returns every item: callers measure the exact distances of
+/// what a query returns, so a superset changes no result, and memory and time stay linear
+/// in the items. (Filing such a box cell by cell took over 2 GB for a 447-byte file.)
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Grid {
     cells: BTreeMap<(i64, i64), Vec<usize>>,
+    /// Items whose box covers more than [`MAX_CELLS`] cells.
+    oversized: Vec<usize>,
+    /// Every item filed.
+    all: Vec<usize>,
 }
+
+/// The most cells a box is filed under, or a query visits (a square of 1.6 km).
+const MAX_CELLS: i128 = 4096;
 
 fn cell(v: f64) -> i64 {
     // Saturating float-to-int conversion: non-finite values land in an edge cell.
     (v / CELL).floor() as i64
 }
 
+/// Number of cells of the box `min`–`max` (0 when it is empty).
+fn cell_count(min: Vec2, max: Vec2) -> i128 {
+    let columns = i128::from(cell(max[0])) - i128::from(cell(min[0])) + 1;
+    let rows = i128::from(cell(max[1])) - i128::from(cell(min[1])) + 1;
+    if columns <= 0 || rows <= 0 {
+        0
+    } else {
+        columns.saturating_mul(rows)
+    }
+}
+
 impl Grid {
     /// Files item `index` with bounding box `min`–`max`.
     pub fn insert(&mut self, index: usize, min: Vec2, max: Vec2) {
+        self.all.push(index);
+        if cell_count(min, max) > MAX_CELLS {
+            self.oversized.push(index);
+            return;
+        }
         for i in cell(min[0])..=cell(max[0]) {
             for j in cell(min[1])..=cell(max[1]) {
                 self.cells.entry((i, j)).or_default().push(index);
@@ -32,7 +61,11 @@ impl Grid {
 
     /// The items whose boxes may meet the box `min`–`max`, each once, in index order.
     pub fn query(&self, min: Vec2, max: Vec2) -> Vec<usize> {
-        let mut found = BTreeSet::new();
+        if cell_count(min, max) > MAX_CELLS {
+            let found: BTreeSet<usize> = self.all.iter().copied().collect();
+            return found.into_iter().collect();
+        }
+        let mut found: BTreeSet<usize> = self.oversized.iter().copied().collect();
         for i in cell(min[0])..=cell(max[0]) {
             for j in cell(min[1])..=cell(max[1]) {
                 if let Some(items) = self.cells.get(&(i, j)) {
@@ -146,5 +179,23 @@ impl Outlines {
     /// Whether some outline overlaps `outline`.
     pub fn overlaps(&self, outline: &Outline) -> bool {
         !self.overlapping(outline).is_empty()
+    }
+}
+
+#[cfg(test)]
+mod grid_tests {
+    use super::*;
+
+    #[test]
+    fn oversized_boxes_are_returned_by_every_query_and_huge_queries_return_everything() {
+        let mut grid = Grid::default();
+        grid.insert(0, [0.0, 0.0], [10.0, 10.0]);
+        grid.insert(1, [100.0, 100.0], [110.0, 110.0]);
+        // Two nodes 5,000 km apart: filed once, not under 4e10 cells.
+        grid.insert(2, [0.0, 0.0], [5.0e6, 5.0e6]);
+        assert_eq!(grid.query([1.0, 1.0], [2.0, 2.0]), vec![0, 2]);
+        assert_eq!(grid.query([105.0, 105.0], [106.0, 106.0]), vec![1, 2]);
+        assert_eq!(grid.query([-1.0e7, -1.0e7], [1.0e7, 1.0e7]), vec![0, 1, 2]);
+        assert_eq!(grid.cells.values().map(Vec::len).sum::<usize>(), 2);
     }
 }
