@@ -359,17 +359,22 @@ fn street_with_car_pacing_the_ego(posts: bool) -> (Vec<[f64; 2]>, Vec<[f64; 2]>,
     (points_of(&scene(0.0)), points_of(&scene(truth.x)), truth)
 }
 
-#[test]
-fn one_car_pacing_the_ego_in_a_bare_street_is_not_evidence_enough_to_change_the_speed() {
-    let (previous, current, _) = street_with_car_pacing_the_ego(false);
-    let on = RegistrationConfig::default();
-    let off = RegistrationConfig {
+/// The default registration with the object consensus off (plain ICP and its checks).
+fn without_consensus() -> RegistrationConfig {
+    RegistrationConfig {
         consensus: detector::config::ConsensusConfig {
             enabled: false,
             ..Default::default()
         },
         ..RegistrationConfig::default()
-    };
+    }
+}
+
+#[test]
+fn one_car_pacing_the_ego_in_a_bare_street_is_not_evidence_enough_to_change_the_speed() {
+    let (previous, current, _) = street_with_car_pacing_the_ego(false);
+    let on = RegistrationConfig::default();
+    let off = without_consensus();
     // A trusted prior 5 cm from the car's motion (none relative to the sensor) and 25 cm
     // from the true one: the car is the only thing that constrains the forward motion.
     let prior = Pose2::new(0.05, 0.0, 0.0);
@@ -392,13 +397,7 @@ fn one_car_pacing_the_ego_in_a_bare_street_is_not_evidence_enough_to_change_the_
 fn posts_along_the_kerb_outvote_a_car_the_prior_followed() {
     let (previous, current, truth) = street_with_car_pacing_the_ego(true);
     let on = RegistrationConfig::default();
-    let off = RegistrationConfig {
-        consensus: detector::config::ConsensusConfig {
-            enabled: false,
-            ..Default::default()
-        },
-        ..RegistrationConfig::default()
-    };
+    let off = without_consensus();
     // The prior has followed the car (0.05 m instead of 0.30 m per scan).
     let prior = Pose2::new(0.05, 0.0, 0.0);
     let estimate = |config: &RegistrationConfig| {
