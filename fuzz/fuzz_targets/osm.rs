@@ -8,17 +8,12 @@ use std::sync::OnceLock;
 use libfuzzer_sys::fuzz_target;
 use sim::osm::{ImportOptions, TrafficLevel, import};
 
+#[path = "common/mod.rs"]
+mod common;
+
 fn path() -> &'static PathBuf {
     static PATH: OnceLock<PathBuf> = OnceLock::new();
-    PATH.get_or_init(|| {
-        let shm = std::path::Path::new("/dev/shm");
-        let dir = if shm.is_dir() {
-            shm.to_path_buf()
-        } else {
-            std::env::temp_dir()
-        };
-        dir.join(format!("urbanscan-fuzz-{}.osm.pbf", std::process::id()))
-    })
+    PATH.get_or_init(|| common::input_path("osm.pbf"))
 }
 
 fuzz_target!(|data: &[u8]| {

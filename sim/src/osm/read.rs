@@ -129,9 +129,9 @@ fn contained<T>(f: impl FnOnce() -> T) -> Result<T, String> {
             }
         }));
     });
-    CONTAINING.with(|c| c.set(true));
+    let was = CONTAINING.with(|c| c.replace(true));
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
-    CONTAINING.with(|c| c.set(false));
+    CONTAINING.with(|c| c.set(was));
     result.map_err(|payload| {
         payload
             .downcast_ref::<&str>()
