@@ -9,7 +9,7 @@ use std::process::Command;
 use std::sync::OnceLock;
 
 use sim::Vec2;
-use sim::osm::{Import, ImportOptions, Projection, TrafficLevel, import, to_ron};
+use sim::osm::{Import, ImportOptions, OsmError, Projection, TrafficLevel, import, to_ron};
 use sim::scenario::{Footprint, parse_and_validate, validate};
 
 /// Buildings in the file as pyosmium counts them (433 ways + 67 multipolygon relations),
@@ -713,25 +713,33 @@ fn a_relation_member_of_an_unknown_type_is_an_error_not_a_panic() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// A fuzz finding (RELIABILITY.md, finding 3): one node of a 447-byte extract thousands of
-/// kilometres from the others made the importer's spatial grid file the street segment
-/// under every 25 m cell of its bounding box, over 2 GB. The import now ends (with an
-/// import or an error, whichever the data gives) in bounded memory and time.
+/// Fuzz findings 3 and 4: one node moved thousands of kilometres from the others (447-byte
+/// files). The first made the spatial grid file a street segment under every 25 m cell of
+/// its bounding box (over 2 GB); the second laid 1.9 million parked cars along the street
+/// (a 214 MB scenario, 31 s). Both are now refused before anything is laid out, with the
+/// extent in the message.
 #[test]
-fn a_street_segment_between_far_apart_nodes_is_imported_in_bounded_memory() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/oom-far-node.osm.pbf");
-    let started = std::time::Instant::now();
-    let result = import(
-        &path,
-        &ImportOptions {
-            traffic: TrafficLevel::Light,
-            seed: 1,
-            ..ImportOptions::default()
-        },
-    );
-    // Either outcome is fine; reaching this line (no abort) is the point. The time bound
-    // is generous (the import takes milliseconds) and only catches a return of the
-    // quadratic filing.
-    let _ = result;
-    assert!(started.elapsed().as_secs() < 60);
+fn an_extract_spanning_more_than_a_city_is_refused_with_its_extent() {
+    for (file, expected) in [
+        ("oom-far-node.osm.pbf", "1728 km × 1650 km"),
+        ("far-street-many-parked-cars.osm.pbf", "0 km × 11020 km"),
+    ] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/data")
+            .join(file);
+        let result = import(
+            &path,
+            &ImportOptions {
+                traffic: TrafficLevel::Light,
+                seed: 1,
+                ..ImportOptions::default()
+            },
+        );
+        let Err(error @ OsmError::TooLarge { .. }) = result else {
+            panic!("{file}: expected TooLarge, got {result:?}");
+        };
+        let message = error.to_string();
+        assert!(message.contains(expected), "{message}");
+        assert!(message.contains("--bbox"), "{message}");
+    }
 }

@@ -191,6 +191,20 @@ pub enum OsmError {
         /// What is missing.
         message: String,
     },
+    /// The roads and buildings span more than [`MAX_EXTENT`] on a side: not a city, and
+    /// its street furniture and parked cars would not fit a scenario file.
+    #[error(
+        "{}: the roads and buildings span {:.0} km × {:.0} km, more than the {:.0} km a side the importer takes (cut the extract with --bbox)",
+        path.display(), width / 1000.0, height / 1000.0, MAX_EXTENT / 1000.0
+    )]
+    TooLarge {
+        /// The file.
+        path: PathBuf,
+        /// East–west extent, metres.
+        width: f64,
+        /// North–south extent, metres.
+        height: f64,
+    },
     /// The scenario built does not validate (a bug of the importer: please report it).
     #[error("{}: the imported scenario does not validate (an importer bug):\n{errors}", path.display())]
     Invalid {
@@ -200,6 +214,11 @@ pub enum OsmError {
         errors: ValidationErrors,
     },
 }
+
+/// The largest extent the importer takes, metres a side: 50 km (a city; the Helsinki
+/// extract spans a few). A street to a node thousands of kilometres away (a 447-byte
+/// file) made 1.9 million parked cars and a 214 MB scenario in 31 s.
+pub const MAX_EXTENT: f64 = 50_000.0;
 
 /// Counts of what the import made and left out.
 #[derive(Clone, Debug, Default, PartialEq)]

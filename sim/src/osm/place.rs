@@ -15,8 +15,8 @@ use crate::agents::traffic::start_pose;
 use crate::geometry::{Pose2, Vec2};
 use crate::polygon::Outline;
 use crate::scenario::{
-    Agent, BIKE_SHAPE, Behaviour, CAR_SHAPE, Ego, Furniture, FurnitureKind, PEDESTRIAN_SHAPE,
-    Parked, Scenario, Shape, SpeedProfile, World,
+    Agent, BIKE_SHAPE, Behaviour, Building, CAR_SHAPE, Ego, Footprint, Furniture, FurnitureKind,
+    PEDESTRIAN_SHAPE, Parked, Scenario, Shape, SpeedProfile, World,
 };
 
 /// Speed of the ego, m/s (30 km/h).
@@ -623,6 +623,40 @@ fn building_warnings(b: &buildings::Buildings, warnings: &mut Vec<String>) {
 }
 
 /// Builds the whole scene.
+/// Refuses a network and footprints spanning more than [`super::MAX_EXTENT`] on a side,
+/// before the street furniture and parked cars are laid along them.
+fn check_extent(net: &Network, buildings: &[Building], path: &Path) -> Result<(), OsmError> {
+    let mut low = [f64::INFINITY; 2];
+    let mut high = [f64::NEG_INFINITY; 2];
+    let mut add = |p: Vec2| {
+        for axis in 0..2 {
+            low[axis] = low[axis].min(p[axis]);
+            high[axis] = high[axis].max(p[axis]);
+        }
+    };
+    for strip in &net.strips {
+        add(strip.a);
+        add(strip.b);
+    }
+    for building in buildings {
+        match &building.footprint {
+            Footprint::Polygon(vertices) => vertices.iter().copied().for_each(&mut add),
+            Footprint::Rect { center, .. } => add(*center),
+        }
+    }
+    let (width, height) = (high[0] - low[0], high[1] - low[1]);
+    // NaN-safe: only finite extents within the limit pass.
+    if width <= super::MAX_EXTENT && height <= super::MAX_EXTENT || low[0] > high[0] {
+        Ok(())
+    } else {
+        Err(OsmError::TooLarge {
+            path: path.to_path_buf(),
+            width,
+            height,
+        })
+    }
+}
+
 pub(crate) fn build(
     ctx: &Context<'_>,
     options: &ImportOptions,
@@ -660,6 +694,7 @@ pub(crate) fn build(
             net.clipped_segments
         ));
     }
+    check_extent(&net, &b.buildings, path)?;
     let strips = Strips::new(&net);
 
     let mut skips = FurnitureSkips::default();
