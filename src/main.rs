@@ -12,6 +12,12 @@ use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use urbanscan::{defaults, eval, report, run, simulate};
 
+/// mimalloc instead of the system allocator: the detector allocates per scan (clusters,
+/// samples, pairs), and glibc's malloc cost it 4–5 % of its time (BENCHMARKS.md). The
+/// libraries leave the choice to the program that embeds them.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 #[derive(Parser)]
 #[command(
     name = "urbanscan",
