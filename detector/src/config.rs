@@ -177,8 +177,8 @@ impl DetectorConfig {
                 deletion_time: 0.5,
                 occlusion_hold_time: 2.0,
                 motion_certainty: 0.99,
-                min_measurement_sigma: 0.05,
-                measurement_inflation: 1.0,
+                min_measurement_sigma: 0.04,
+                measurement_inflation: 0.07,
                 min_birth_points: 3,
                 visibility_margin: 0.3,
                 visibility_beams: 1,
@@ -909,10 +909,20 @@ pub struct TrackingConfig {
     /// the default street 91.0 → 91.3 %) for at most 2 points of FPR.
     pub motion_certainty: f64,
     /// Floor of the measurement standard deviation, added (squared) to every measurement
-    /// covariance, metres (default 0.05: consecutive cluster shapes differ by more than
-    /// the range noise).
+    /// covariance, metres (default 0.04: consecutive cluster shapes differ by more than
+    /// the range noise; see `measurement_inflation`).
     pub min_measurement_sigma: f64,
-    /// Factor on the measurement covariance (default 1). Set it to the buffer size m when
+    /// Factor on the measurement covariances: the observations' eq. 2 covariances (their
+    /// extent) and the alignments' (default 0.07). The extent of a cluster is not the
+    /// uncertainty of its centroid: with the factor at 1 (and the floor at 0.05 m) the
+    /// centroid updates' normalised innovation squared averaged 0.40 per dimension on
+    /// `crowded-plaza` and 0.68 on the default street (a consistent filter gives 1), so
+    /// the filter trusted its model too much and followed manoeuvres late: a walker who
+    /// turned back was called static for 1.5 s. With 0.05–0.1 and 0.04 m the NIS is
+    /// 0.84–0.98 and 0.98–1.17, pedestrians within 20 m are found 89–91 % of the time
+    /// on `crowded-plaza` (was 84 %) and 93 % on `parked-occlusion` (was 81 %), the mean
+    /// AUC of the 15 scenarios goes 0.946 → 0.948 and MOTA rises on 13 of them
+    /// (BENCHMARKS.md, session 8). Raise it (to the buffer size m, say) when
     /// observations come from merged windows whose consecutive members share returns.
     pub measurement_inflation: f64,
     /// An unassigned observation starts a track only with at least this many points
@@ -942,8 +952,8 @@ impl Default for TrackingConfig {
             deletion_time: 0.5,
             occlusion_hold_time: 2.0,
             motion_certainty: 0.99,
-            min_measurement_sigma: 0.05,
-            measurement_inflation: 1.0,
+            min_measurement_sigma: 0.04,
+            measurement_inflation: 0.07,
             min_birth_points: 3,
             visibility_margin: 0.3,
             visibility_beams: 1,
