@@ -76,7 +76,7 @@ pub(crate) fn segment_ids(points_in_order: &[[f64; 2]], config: &ConsensusConfig
     let mut previous: Option<[f64; 2]> = None;
     for point in points_in_order {
         if let Some(p) = previous {
-            let range = point[0].hypot(point[1]);
+            let range = (point[0] * point[0] + point[1] * point[1]).sqrt();
             let limit = config
                 .segment_distance
                 .max(config.segment_range_factor * range);

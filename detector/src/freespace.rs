@@ -78,7 +78,7 @@ impl ScanRays {
     /// Tests `point_in_world` against the beam of its bearing and both neighbours.
     pub fn test(&self, point_in_world: [f64; 2], config: &FreeSpaceConfig) -> RayTest {
         let [x, y] = self.sensor_from_world.transform_point(point_in_world);
-        let range = x.hypot(y);
+        let range = (x * x + y * y).sqrt();
         let increment = self.angle_increment;
         if !(range.is_finite() && increment.is_finite() && increment != 0.0) {
             return RayTest::Unknown;

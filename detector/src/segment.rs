@@ -120,7 +120,7 @@ pub fn adaptive_clusters(
                 if p[0] * p[0] + p[1] * p[1] < floor_range_sq {
                     breakpoint.floor
                 } else {
-                    breakpoint.threshold(p[0].hypot(p[1]))
+                    breakpoint.threshold((p[0] * p[0] + p[1] * p[1]).sqrt())
                 }
             })
             .collect();
