@@ -93,8 +93,9 @@ impl CellGrid {
 
 /// Sorts `(cell, index)` entries by cell, then index. When the cells' offsets from the
 /// lowest fit 21 bits per axis and the indices 22 bits (a scan window spans a few hundred
-/// cells), each entry is packed into one `u64` with the same order and sorted as such:
-/// three times faster than sorting the tuples. Otherwise the tuples are sorted.
+/// cells), each entry is packed into one `u64` with the same order and sorted as such
+/// (`CellGrid::new` went from 7.6 to 3.3 % of the detector's profile). Otherwise the
+/// tuples are sorted.
 fn sort_entries(entries: &mut [((i64, i64), usize)]) {
     const CELL_BITS: u32 = 21;
     const INDEX_BITS: u32 = 22;

@@ -622,7 +622,6 @@ fn building_warnings(b: &buildings::Buildings, warnings: &mut Vec<String>) {
     warnings.extend(b.repairs.iter().cloned());
 }
 
-/// Builds the whole scene.
 /// Refuses a network and footprints spanning more than [`super::MAX_EXTENT`] on a side,
 /// before the street furniture and parked cars are laid along them.
 fn check_extent(net: &Network, buildings: &[Building], path: &Path) -> Result<(), OsmError> {
@@ -657,6 +656,7 @@ fn check_extent(net: &Network, buildings: &[Building], path: &Path) -> Result<()
     }
 }
 
+/// Builds the whole scene.
 pub(crate) fn build(
     ctx: &Context<'_>,
     options: &ImportOptions,
