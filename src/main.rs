@@ -714,6 +714,16 @@ fn import_osm_cmd(
         eprintln!("warning: {warning}");
     }
     let text = sim::osm::to_ron(&import);
+    // A scenario the loader would refuse is not written.
+    let limit = sim::scenario::MAX_FILE_BYTES;
+    if u64::try_from(text.len()).unwrap_or(u64::MAX) > limit {
+        bail!(
+            "{}: the imported scenario would be {:.0} MiB, more than the {} MiB a scenario file may have (cut the extract with --bbox, or import with --no-parked-cars)",
+            file.display(),
+            text.len() as f64 / f64::from(1u32 << 20),
+            limit >> 20
+        );
+    }
     let scenario = &import.scenario;
     match out {
         Some(path) => {
