@@ -447,14 +447,14 @@ pub fn roc_plot(title: &str, r: &Report) -> String {
         title,
         &[
             crate::plot::Curve {
-                label: "probabilistic (NIS gate)",
+                label: "probabilistic",
                 colour: "#1f77b4",
                 points: &r.probabilistic.roc,
                 working_point: wp(&r.probabilistic),
                 auc: r.probabilistic.auc,
             },
             crate::plot::Curve {
-                label: "deterministic (0.3 m)",
+                label: "deterministic (displacement)",
                 colour: "#d62728",
                 points: &r.deterministic.roc,
                 working_point: wp(&r.deterministic),

@@ -118,11 +118,13 @@ pub fn roc_svg(title: &str, curves: &[Curve<'_>]) -> String {
             .map_or_else(|| "n/a".to_string(), |a| format!("{a:.3}"));
         let _ = writeln!(
             s,
-            r#"<line x1="{:.1}" y1="{ly:.1}" x2="{:.1}" y2="{ly:.1}" stroke="{}" stroke-width="3"/><text x="{:.1}" y="{:.1}" font-size="13">{} (AUC {auc}; ● working point)</text>"#,
-            left + pw - 290.0,
-            left + pw - 260.0,
+            r#"<line x1="{:.1}" y1="{ly:.1}" x2="{:.1}" y2="{ly:.1}" stroke="{}" stroke-width="3"/><text x="{:.1}" y="{:.1}" font-size="13" text-anchor="end">{} (AUC {auc}; ● working point)</text>"#,
+            // The swatch at the plot's right edge, the text ending just left of it, so
+            // that a long label stays inside the plot.
+            left + pw - 40.0,
+            left + pw - 10.0,
             c.colour,
-            left + pw - 252.0,
+            left + pw - 48.0,
             ly + 4.0,
             esc(c.label)
         );
