@@ -432,6 +432,37 @@ pub struct ConsensusConfig {
     /// The segmentation distance's growth with range (its value is the larger of
     /// `segment_distance` and this times the range).
     pub segment_range_factor: f64,
+    /// Fine vote ([`crate::consensus`], "The fine vote"): kernel width for corrections
+    /// smaller than `tolerance`, metres; 0 turns the fine vote off.
+    ///
+    /// The vote above cannot tell hypotheses apart that differ by less than `tolerance`.
+    /// At walking pace (0.037 m per scan at 37.5 Hz) the static world and walkers pacing
+    /// the ego are that close, and ICP settles between them, nearer the walkers, whose
+    /// returns are many (`pacing-walkers`: 0.015 m per scan registered for 0.037 m
+    /// driven, every scan). Measured (`urbanscan run` on the 15 scenarios, probabilistic
+    /// AUC, the session-8 defaults → the fine vote with these defaults): `pacing-walkers`
+    /// 0.810 → 0.921 (registration median 0.022 → 0.009 m), `fast-boulevard` 0.956 →
+    /// 0.974 (median 0.030 → 0.005 m), `stop-and-go` 0.917 → 0.922; `campus` 0.914 →
+    /// 0.906, `crowded-plaza` 0.957 → 0.952; the mean 0.948 → 0.956 (BENCHMARKS.md,
+    /// session 9). Default 0.02.
+    pub fine_scale: f64,
+    /// Fine vote: the kernel density its mode needs beyond that of no correction (about
+    /// the number of objects' informative directions more). Default 2 (1: `pacing-walkers`
+    /// 0.896 and `head-on-cyclist` FPR 6.3 %).
+    pub fine_margin: f64,
+    /// Fine vote: the weight of a trusted prior (constant velocity or odometry, while its
+    /// expected error is at most `hold_max_spread`) as one more voter, in objects. It
+    /// carries the motion through scans where the objects are evenly split (three walkers
+    /// pacing the ego against three static objects). Default 5; 0: the prior does not vote
+    /// (`pacing-walkers` 0.853, `fast-boulevard` not helped).
+    pub fine_prior_weight: f64,
+    /// Fine vote: the prior stops voting while the fine vote without it has disagreed with
+    /// the vote with it by more than this, as a vector averaged over about ten scans,
+    /// metres. A prior the data keep contradicting in the same direction is wrong (the
+    /// ego changed speed); one they contradict now and then, in an ambiguous scene, is
+    /// not. Default 0.03. Without it, `campus` 0.917 → 0.855 (the registration stayed at
+    /// the speed before the ego accelerated) and `stop-and-go` FPR 4 → 7.5 %.
+    pub fine_prior_max_disagreement: f64,
 }
 
 impl Default for ConsensusConfig {
@@ -446,6 +477,10 @@ impl Default for ConsensusConfig {
             hold_max_spread: 0.1,
             segment_distance: 0.3,
             segment_range_factor: 0.03,
+            fine_scale: 0.02,
+            fine_margin: 2.0,
+            fine_prior_weight: 5.0,
+            fine_prior_max_disagreement: 0.03,
         }
     }
 }
@@ -1401,6 +1436,16 @@ impl DetectorConfig {
         non_negative(
             "registration.consensus.segment_range_factor",
             consensus.segment_range_factor,
+        )?;
+        non_negative("registration.consensus.fine_scale", consensus.fine_scale)?;
+        non_negative("registration.consensus.fine_margin", consensus.fine_margin)?;
+        non_negative(
+            "registration.consensus.fine_prior_weight",
+            consensus.fine_prior_weight,
+        )?;
+        non_negative(
+            "registration.consensus.fine_prior_max_disagreement",
+            consensus.fine_prior_max_disagreement,
         )?;
         at_least_one(
             "registration.keyframe.max_scans",

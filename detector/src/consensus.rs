@@ -37,6 +37,27 @@
 //! pipeline passes the last motion registered from a trusted prior instead, and a
 //! re-acquisition keeps it only when the two agree in rotation within 5°.
 //!
+//! **The fine vote.** The vote cannot tell apart hypotheses closer than `tolerance`: at
+//! walking pace (0.037 m per scan at 37.5 Hz) the static world and walkers pacing the ego
+//! are that close, and ICP settles between them, nearer whichever has more returns. When
+//! the vote keeps the estimate, the fine vote looks for the mode of the segments'
+//! corrections under Tukey's biweight kernel of width `fine_scale`: the density at `δ` is
+//! `Σ (1 − (uᵀδ − δ_c,u)²/s²)²` over the informative directions of all segments (terms
+//! with `|uᵀδ − δ_c,u| ≥ s` add nothing). Mean shift (iteratively reweighted least squares
+//! with those weights) runs from no correction and from each segment's own correction;
+//! the densest end point wins if it beats no correction by `fine_margin`, and moves the
+//! estimate along the directions its weights constrain by at least `min_objects`. It is a
+//! robust M-estimate with one vote per object (Tukey's biweight, as in Black and Rangarajan
+//! 1996 on outlier processes), run from many starts because the density has several modes.
+//!
+//! A trusted prior (the constant-velocity guess or odometry) votes too, with weight
+//! `fine_prior_weight` at its own correction, so that a scene split evenly between the
+//! static world and a group moving with the ego keeps the motion of the scans before. Its
+//! vote is withdrawn ([`crate::pipeline`]) while the fine vote without it has disagreed
+//! with the vote with it by more than `fine_prior_max_disagreement`, averaged over about
+//! ten scans: data that keep contradicting the prior in one direction mean the ego
+//! changed speed.
+//!
 //! The cost is linear in the pairs plus quadratic in the (few) segments: the pairs are
 //! ICP's own, so no nearest-neighbour search is repeated.
 
@@ -250,6 +271,120 @@ impl<'a> Ballot<'a> {
         m
     }
 
+    /// Kernel density of the voters' informative directions at `correction`: each
+    /// direction adds Tukey's biweight of its disagreement over `scale`.
+    fn density(&self, correction: [f64; 2], scale: f64, prior: Option<([f64; 2], f64)>) -> f64 {
+        let mut total = 0.0;
+        if let Some((p, weight)) = prior {
+            let x = (correction[0] - p[0]).hypot(correction[1] - p[1]) / scale;
+            if x < 1.0 {
+                total += weight * (1.0 - x * x) * (1.0 - x * x);
+            }
+        }
+        for segment in self
+            .voters
+            .iter()
+            .filter_map(|&index| self.table.get(index))
+        {
+            for (u, along) in segment.directions.iter().flatten() {
+                let x = (u[0] * correction[0] + u[1] * correction[1] - along) / scale;
+                if x.abs() < 1.0 {
+                    total += (1.0 - x * x) * (1.0 - x * x);
+                }
+            }
+        }
+        total
+    }
+
+    /// The fine vote, for corrections smaller than the vote's tolerance: the mode of the
+    /// voters' corrections under a kernel of width `fine_scale` (mean shift from each
+    /// voter's own correction and from none), when it is denser than no correction by
+    /// `fine_margin`. Returns the correction along the directions at least `min_objects`
+    /// of the mode's voters constrain.
+    pub(crate) fn fine(&self, prior: Option<([f64; 2], f64)>) -> Option<[f64; 2]> {
+        let config = self.config;
+        let scale = config.fine_scale;
+        if scale <= 0.0 {
+            return None;
+        }
+        let mut best = ([0.0, 0.0], self.density([0.0, 0.0], scale, prior));
+        let baseline = best.1;
+        let starts = std::iter::once([0.0, 0.0])
+            .chain(prior.map(|(p, _)| p))
+            .chain(
+                self.voters
+                    .iter()
+                    .filter_map(|&index| self.table.get(index))
+                    .map(Segment::correction),
+            );
+        for start in starts {
+            let mut c = start;
+            let mut information = [0.0; 3];
+            for _ in 0..10 {
+                let (mut h, mut g) = ([0.0; 3], [0.0; 2]);
+                if let Some((p, weight)) = prior {
+                    let x = (c[0] - p[0]).hypot(c[1] - p[1]) / scale;
+                    if x < 1.0 {
+                        let w = weight * (1.0 - x * x) * (1.0 - x * x);
+                        h[0] += w;
+                        h[2] += w;
+                        g[0] += w * p[0];
+                        g[1] += w * p[1];
+                    }
+                }
+                for segment in self
+                    .voters
+                    .iter()
+                    .filter_map(|&index| self.table.get(index))
+                {
+                    for (u, along) in segment.directions.iter().flatten() {
+                        let x = (u[0] * c[0] + u[1] * c[1] - along) / scale;
+                        if x.abs() < 1.0 {
+                            let w = (1.0 - x * x) * (1.0 - x * x);
+                            h[0] += w * u[0] * u[0];
+                            h[1] += w * u[0] * u[1];
+                            h[2] += w * u[1] * u[1];
+                            g[0] += w * u[0] * along;
+                            g[1] += w * u[1] * along;
+                        }
+                    }
+                }
+                information = h;
+                // Solve along the directions enough weight constrains; keep the others.
+                let mut next = [0.0, 0.0];
+                for (lambda, u) in eigen(h) {
+                    let component = if lambda >= config.min_objects {
+                        (u[0] * g[0] + u[1] * g[1]) / lambda
+                    } else {
+                        u[0] * c[0] + u[1] * c[1]
+                    };
+                    next = [next[0] + u[0] * component, next[1] + u[1] * component];
+                }
+                if !(next[0].is_finite() && next[1].is_finite()) {
+                    break;
+                }
+                let step = (next[0] - c[0]).hypot(next[1] - c[1]);
+                c = next;
+                if step < 1e-5 {
+                    break;
+                }
+            }
+            // Only the directions the mode's voters constrain move.
+            let mut kept = [0.0, 0.0];
+            for (lambda, u) in eigen(information) {
+                if lambda >= config.min_objects {
+                    let along = u[0] * c[0] + u[1] * c[1];
+                    kept = [kept[0] + u[0] * along, kept[1] + u[1] * along];
+                }
+            }
+            let density = self.density(kept, scale, prior);
+            if density > best.1 {
+                best = (kept, density);
+            }
+        }
+        (best.1 >= baseline + config.fine_margin && best.0 != [0.0, 0.0]).then_some(best.0)
+    }
+
     /// The vote. `None` when no correction wins by `min_advantage` supporters.
     pub(crate) fn vote(&self) -> Option<Verdict> {
         let config = self.config;
@@ -384,6 +519,64 @@ mod tests {
         // Two against one plus the facade (which agrees with both): 3 against 2, under
         // the default advantage of 2.
         assert_eq!(vote(&rows, 4, &config()), None);
+    }
+
+    #[test]
+    fn the_fine_vote_finds_a_majority_closer_than_the_tolerance() {
+        // ICP followed three walkers pacing the ego (one near, with many returns); five
+        // static poles say the points must move 0.03 m forward, under the vote's 0.05 m
+        // tolerance, so the vote keeps the estimate and the fine vote corrects it.
+        let mut rows = pole(0, [0.0, 0.0], 60);
+        rows.extend(pole(1, [0.0, 0.0], 3));
+        rows.extend(pole(2, [0.0, 0.0], 3));
+        for segment in 3..8 {
+            rows.extend(pole(segment, [-0.03, 0.0], 3));
+        }
+        rows.extend(facade(8, 0.0, 100));
+        let config = config();
+        assert_eq!(vote(&rows, 9, &config), None);
+        let ballot = Ballot::new(&rows, 9, &config);
+        let fine = ballot.fine(None).unwrap();
+        assert!((fine[0] - 0.03).abs() < 1e-9, "{fine:?}");
+        assert!(fine[1].abs() < 1e-9, "{fine:?}");
+    }
+
+    #[test]
+    fn an_even_split_follows_the_prior_and_a_contradicted_prior_does_not_move_it() {
+        let mut rows = Vec::new();
+        for segment in 0..3 {
+            rows.extend(pole(segment, [0.0, 0.0], 3));
+        }
+        for segment in 3..6 {
+            rows.extend(pole(segment, [-0.03, 0.0], 3));
+        }
+        rows.extend(facade(6, 0.0, 100));
+        let config = config();
+        let ballot = Ballot::new(&rows, 7, &config);
+        // Three objects against three: no mode is denser than no correction.
+        assert_eq!(ballot.fine(None), None);
+        // The prior (the last scans' motion) breaks the tie, towards either side.
+        let fine = ballot.fine(Some(([0.03, 0.0], 5.0))).unwrap();
+        assert!((fine[0] - 0.03).abs() < 1e-9, "{fine:?}");
+        assert_eq!(ballot.fine(Some(([0.0, 0.0], 5.0))), None);
+        // Four objects agreeing on no correction outweigh the prior (weight 5 against
+        // their eight informative directions, with the margin of 2).
+        let mut rows = Vec::new();
+        for segment in 0..4 {
+            rows.extend(pole(segment, [0.0, 0.0], 3));
+        }
+        let ballot = Ballot::new(&rows, 4, &config);
+        assert_eq!(ballot.fine(Some(([0.03, 0.0], 5.0))), None);
+        // Off, it never corrects.
+        let off = ConsensusConfig {
+            fine_scale: 0.0,
+            ..config
+        };
+        let mut rows = pole(0, [0.0, 0.0], 60);
+        for segment in 1..6 {
+            rows.extend(pole(segment, [-0.03, 0.0], 3));
+        }
+        assert_eq!(Ballot::new(&rows, 6, &off).fine(None), None);
     }
 
     #[test]

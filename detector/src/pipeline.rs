@@ -34,7 +34,7 @@ use crate::gate;
 use crate::gaussian::{Gaussian2, mixture_moments, return_covariance};
 use crate::integrate::{BufferedScan, MergedPoints, ScanBuffer, WindowClusters, structure_size};
 use crate::occlude::pair_occlusion_probabilities;
-use crate::register::{ReferenceScan, register_with_hold};
+use crate::register::{ReferenceScan, register_with_hold_voting};
 use crate::result::{Association, Cluster, Label, Registration, TrackState};
 use crate::scan::{Pose2, ScanReturn};
 use crate::segment::{Breakpoint, adaptive_clusters, euclidean_clusters};
@@ -57,6 +57,9 @@ pub struct Detector {
     lost: bool,
     /// The last motion registered from a trusted prior (kept through a failure).
     last_good_motion: Option<Pose2>,
+    /// Moving average of the fine vote's correction without the prior minus the one with
+    /// it, metres ([`crate::config::ConsensusConfig::fine_prior_max_disagreement`]).
+    prior_disagreement: [f64; 2],
     /// The scan the next one is registered against ([`crate::config::KeyframeConfig`]).
     keyframe: Option<Keyframe>,
     /// The previous scan's stamp (for de-skewing), seconds.
@@ -101,6 +104,10 @@ struct Keyframe {
     /// Scans registered against it so far.
     scans: u32,
 }
+
+/// Weight of the newest registration in [`Detector`]'s moving average of the fine vote's
+/// disagreements with the prior (about the last ten scans).
+const PRIOR_DISAGREEMENT_RATE: f64 = 0.1;
 
 /// Running RMS of how far registration moved away from its initial guess (translation plus
 /// rotation times a 10 m lever arm): the expected error of the next guess, after the
@@ -152,6 +159,7 @@ impl Detector {
             free_space: FreeSpace::default(),
             lost: false,
             last_good_motion: None,
+            prior_disagreement: [0.0, 0.0],
             keyframe: None,
             last_stamp: None,
         }
@@ -181,6 +189,7 @@ impl Detector {
         self.free_space.reset();
         self.lost = false;
         self.last_good_motion = None;
+        self.prior_disagreement = [0.0, 0.0];
         self.keyframe = None;
         self.last_stamp = None;
     }
@@ -251,22 +260,33 @@ impl Detector {
                     self.last_good_motion
                         .map(|m| keyframe_from_previous.map_or(m, |k| k.compose(&m)))
                 };
-                let registration = register_with_hold(
+                let voted = register_with_hold_voting(
                     &keyframe.reference,
                     &points,
                     initial,
                     spread,
                     hold,
+                    self.prior_disagreement[0].hypot(self.prior_disagreement[1])
+                        <= config.registration.consensus.fine_prior_max_disagreement,
                     &config.registration,
-                )
-                .map(|mut registration| {
-                    // keyframe_from_current → previous_from_current.
-                    if let Some(k) = keyframe_from_previous {
-                        registration.previous_from_current =
-                            k.inverse().compose(&registration.previous_from_current);
+                );
+                if let Some((_, disagreement)) = voted {
+                    for (average, value) in self.prior_disagreement.iter_mut().zip(disagreement) {
+                        *average = (1.0 - PRIOR_DISAGREEMENT_RATE) * *average
+                            + PRIOR_DISAGREEMENT_RATE * value;
                     }
-                    registration
-                });
+                }
+                let registration =
+                    voted
+                        .map(|(registration, _)| registration)
+                        .map(|mut registration| {
+                            // keyframe_from_current → previous_from_current.
+                            if let Some(k) = keyframe_from_previous {
+                                registration.previous_from_current =
+                                    k.inverse().compose(&registration.previous_from_current);
+                            }
+                            registration
+                        });
                 let motion = registration.map_or(guess, |r| r.previous_from_current);
                 // Only guesses that predicted something count: the very first registration
                 // starts from nothing (identity) and says nothing about the prediction error.

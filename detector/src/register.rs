@@ -289,6 +289,37 @@ pub fn register_with_hold(
     hold: Option<Pose2>,
     config: &RegistrationConfig,
 ) -> Option<Registration> {
+    register_with_hold_voting(
+        reference,
+        current,
+        initial,
+        prior_spread,
+        hold,
+        true,
+        config,
+    )
+    .map(|(registration, _)| registration)
+}
+
+/// [`register_with_hold`]; with `prior_votes`, a trusted prior also votes in the fine
+/// consensus ([`crate::config::ConsensusConfig::fine_prior_weight`]). Also returns the fine
+/// vote's correction without the prior minus the one with it (metres; zero when they agree
+/// or the prior does not vote).
+pub(crate) fn register_with_hold_voting(
+    reference: &ReferenceScan,
+    current: &[[f64; 2]],
+    initial: Pose2,
+    prior_spread: f64,
+    hold: Option<Pose2>,
+    prior_votes: bool,
+    config: &RegistrationConfig,
+) -> Option<(Registration, [f64; 2])> {
+    let vote_prior = (prior_votes
+        && config.consensus.fine_prior_weight > 0.0
+        && prior_spread.is_finite()
+        && prior_spread <= config.consensus.hold_max_spread
+        && initial.is_finite())
+    .then_some((initial, config.consensus.fine_prior_weight));
     let gate_start = if prior_spread.is_finite() {
         prior_spread.clamp(
             config.min_correspondence_distance,
@@ -331,17 +362,16 @@ pub fn register_with_hold(
             estimate,
             gate_start,
             prior_spread,
+            vote_prior,
             config,
         );
         let mut registration = solved.registration;
         if config.failure.enabled {
             registration.converged &= plausible(&registration, config);
         }
-        return Some(hold_weak_directions(
-            registration,
-            solved.support,
-            prior,
-            config,
+        return Some((
+            hold_weak_directions(registration, solved.support, prior, config),
+            solved.disagrees,
         ));
     }
     // The grid and the current scan's samples are only built when an alignment or a
@@ -377,6 +407,7 @@ pub fn register_with_hold(
             alignment.previous_from_current,
             refine_gate,
             prior_spread,
+            vote_prior,
             config,
         );
         solved.registration.global_alignment = true;
@@ -398,6 +429,7 @@ pub fn register_with_hold(
             estimate,
             gate_start,
             prior_spread,
+            vote_prior,
             config,
         ),
     };
@@ -456,11 +488,9 @@ pub fn register_with_hold(
             || wrap_angle(registration.previous_from_current.theta - prior.theta).abs()
                 <= HOLD_MAX_ROTATION
     });
-    Some(hold_weak_directions(
-        registration,
-        best.support,
-        prior,
-        config,
+    Some((
+        hold_weak_directions(registration, best.support, prior, config),
+        best.disagrees,
     ))
 }
 
@@ -528,6 +558,8 @@ fn jumped(guess: &Pose2, estimate: &Pose2, prior_spread: f64, config: &Registrat
 struct Solved {
     registration: Registration,
     support: Option<[f64; 3]>,
+    /// The fine vote's correction without the prior minus the one with it, metres.
+    disagrees: [f64; 2],
 }
 
 /// ICP from `initial` (see the module documentation), then the object consensus
@@ -538,6 +570,7 @@ fn icp(
     initial: Pose2,
     gate_start: f64,
     prior_spread: f64,
+    vote_prior: Option<(Pose2, f64)>,
     config: &RegistrationConfig,
 ) -> Solved {
     let (registration, candidates) = icp_pairs(
@@ -552,6 +585,7 @@ fn icp(
         return Solved {
             registration,
             support: None,
+            disagrees: [0.0, 0.0],
         };
     }
     let segments = consensus::segment_ids(current, &config.consensus);
@@ -577,9 +611,26 @@ fn icp(
         .collect();
     let ballot = consensus::Ballot::new(&rows, count, &config.consensus);
     let Some(verdict) = ballot.vote() else {
+        let mut registration = registration;
+        let estimate = registration.previous_from_current;
+        let data = ballot.fine(None);
+        let mut fine = data;
+        let mut disagrees = [0.0, 0.0];
+        if let Some((prior, weight)) = vote_prior {
+            fine = ballot.fine(Some(([prior.x - estimate.x, prior.y - estimate.y], weight)));
+            let [a, b] = [data.unwrap_or([0.0, 0.0]), fine.unwrap_or([0.0, 0.0])];
+            disagrees = [a[0] - b[0], a[1] - b[1]];
+        }
+        if let Some([dx, dy]) = fine {
+            let corrected = Pose2::new(dx, dy, 0.0).compose(&estimate);
+            if corrected.is_finite() {
+                registration.previous_from_current = corrected;
+            }
+        }
         return Solved {
             registration,
             support: Some(ballot.object_information([0.0, 0.0])),
+            disagrees,
         };
     };
     let support = Some(ballot.object_information(verdict.correction));
@@ -596,6 +647,7 @@ fn icp(
         return Solved {
             registration,
             support,
+            disagrees: [0.0, 0.0],
         };
     }
     let (mut refined, _) = icp_pairs(
@@ -612,6 +664,7 @@ fn icp(
     Solved {
         registration: refined,
         support,
+        disagrees: [0.0, 0.0],
     }
 }
 
