@@ -441,9 +441,9 @@ pub struct ConsensusConfig {
     /// returns are many (`pacing-walkers`: 0.015 m per scan registered for 0.037 m
     /// driven, every scan). Measured (`urbanscan run` on the 15 scenarios, probabilistic
     /// AUC, the session-8 defaults → the fine vote with these defaults): `pacing-walkers`
-    /// 0.810 → 0.921 (registration median 0.022 → 0.009 m), `fast-boulevard` 0.956 →
+    /// 0.810 → 0.919 (registration median 0.022 → 0.009 m), `fast-boulevard` 0.956 →
     /// 0.974 (median 0.030 → 0.005 m), `stop-and-go` 0.917 → 0.922; `campus` 0.914 →
-    /// 0.906, `crowded-plaza` 0.957 → 0.952; the mean 0.948 → 0.956 (BENCHMARKS.md,
+    /// 0.906, `crowded-plaza` 0.957 → 0.951; the mean 0.948 → 0.956 (BENCHMARKS.md,
     /// session 9). Default 0.02.
     pub fine_scale: f64,
     /// Fine vote: the kernel density its mode needs beyond that of no correction (about

@@ -271,84 +271,45 @@ impl<'a> Ballot<'a> {
         m
     }
 
-    /// Kernel density of the voters' informative directions at `correction`: each
-    /// direction adds Tukey's biweight of its disagreement over `scale`.
-    fn density(&self, correction: [f64; 2], scale: f64, prior: Option<([f64; 2], f64)>) -> f64 {
-        let mut total = 0.0;
-        if let Some((p, weight)) = prior {
-            let x = (correction[0] - p[0]).hypot(correction[1] - p[1]) / scale;
-            if x < 1.0 {
-                total += weight * (1.0 - x * x) * (1.0 - x * x);
-            }
-        }
-        for segment in self
-            .voters
-            .iter()
-            .filter_map(|&index| self.table.get(index))
-        {
-            for (u, along) in segment.directions.iter().flatten() {
-                let x = (u[0] * correction[0] + u[1] * correction[1] - along) / scale;
-                if x.abs() < 1.0 {
-                    total += (1.0 - x * x) * (1.0 - x * x);
-                }
-            }
-        }
-        total
-    }
-
     /// The fine vote, for corrections smaller than the vote's tolerance: the mode of the
-    /// voters' corrections under a kernel of width `fine_scale` (mean shift from each
-    /// voter's own correction and from none), when it is denser than no correction by
-    /// `fine_margin`. Returns the correction along the directions at least `min_objects`
-    /// of the mode's voters constrain.
+    /// voters' corrections under a kernel of width `fine_scale` (mean shift from the
+    /// [`FINE_STARTS`] densest of no correction, the prior and each voter's own
+    /// correction), when it is denser than no correction by `fine_margin`. `prior`: the
+    /// prior's correction and its weight as a voter. Returns the correction along the
+    /// directions at least `min_objects` of the mode's weight constrains.
     pub(crate) fn fine(&self, prior: Option<([f64; 2], f64)>) -> Option<[f64; 2]> {
         let config = self.config;
         let scale = config.fine_scale;
         if scale <= 0.0 {
             return None;
         }
-        let mut best = ([0.0, 0.0], self.density([0.0, 0.0], scale, prior));
-        let baseline = best.1;
-        let starts = std::iter::once([0.0, 0.0])
+        let directions: Vec<([f64; 2], f64)> = self
+            .voters
+            .iter()
+            .filter_map(|&index| self.table.get(index))
+            .flat_map(|segment| segment.directions.iter().flatten().copied())
+            .collect();
+        let density = |c: [f64; 2]| fine_density(&directions, prior, c, scale);
+        let baseline = density([0.0, 0.0]);
+        let mut best = ([0.0, 0.0], baseline);
+        let mut starts: Vec<([f64; 2], f64)> = std::iter::once([0.0, 0.0])
             .chain(prior.map(|(p, _)| p))
             .chain(
                 self.voters
                     .iter()
                     .filter_map(|&index| self.table.get(index))
                     .map(Segment::correction),
-            );
-        for start in starts {
+            )
+            .map(|c| (c, density(c)))
+            .collect();
+        // Densest first; the sort is stable, so ties keep the order above (deterministic).
+        starts.sort_by(|a, b| b.1.total_cmp(&a.1));
+        starts.truncate(FINE_STARTS);
+        for (start, _) in starts {
             let mut c = start;
             let mut information = [0.0; 3];
-            for _ in 0..10 {
-                let (mut h, mut g) = ([0.0; 3], [0.0; 2]);
-                if let Some((p, weight)) = prior {
-                    let x = (c[0] - p[0]).hypot(c[1] - p[1]) / scale;
-                    if x < 1.0 {
-                        let w = weight * (1.0 - x * x) * (1.0 - x * x);
-                        h[0] += w;
-                        h[2] += w;
-                        g[0] += w * p[0];
-                        g[1] += w * p[1];
-                    }
-                }
-                for segment in self
-                    .voters
-                    .iter()
-                    .filter_map(|&index| self.table.get(index))
-                {
-                    for (u, along) in segment.directions.iter().flatten() {
-                        let x = (u[0] * c[0] + u[1] * c[1] - along) / scale;
-                        if x.abs() < 1.0 {
-                            let w = (1.0 - x * x) * (1.0 - x * x);
-                            h[0] += w * u[0] * u[0];
-                            h[1] += w * u[0] * u[1];
-                            h[2] += w * u[1] * u[1];
-                            g[0] += w * u[0] * along;
-                            g[1] += w * u[1] * along;
-                        }
-                    }
-                }
+            for _ in 0..FINE_ITERATIONS {
+                let (h, g) = fine_normal_equations(&directions, prior, c, scale);
                 information = h;
                 // Solve along the directions enough weight constrains; keep the others.
                 let mut next = [0.0, 0.0];
@@ -369,7 +330,7 @@ impl<'a> Ballot<'a> {
                     break;
                 }
             }
-            // Only the directions the mode's voters constrain move.
+            // Only the directions the mode's weight constrains move.
             let mut kept = [0.0, 0.0];
             for (lambda, u) in eigen(information) {
                 if lambda >= config.min_objects {
@@ -377,9 +338,9 @@ impl<'a> Ballot<'a> {
                     kept = [kept[0] + u[0] * along, kept[1] + u[1] * along];
                 }
             }
-            let density = self.density(kept, scale, prior);
-            if density > best.1 {
-                best = (kept, density);
+            let value = density(kept);
+            if value > best.1 {
+                best = (kept, value);
             }
         }
         (best.1 >= baseline + config.fine_margin && best.0 != [0.0, 0.0]).then_some(best.0)
@@ -449,6 +410,67 @@ impl<'a> Ballot<'a> {
             support: (count, baseline),
         })
     }
+}
+
+/// Starting points the fine vote's mean shift runs from (the densest ones).
+const FINE_STARTS: usize = 3;
+
+/// Mean-shift iterations of the fine vote, at most.
+const FINE_ITERATIONS: usize = 10;
+
+/// Tukey's biweight of `x` (0 from `|x| ≥ 1`).
+fn biweight(x: f64) -> f64 {
+    if x.abs() < 1.0 {
+        (1.0 - x * x) * (1.0 - x * x)
+    } else {
+        0.0
+    }
+}
+
+/// Kernel density of the fine vote at `correction`: Tukey's biweight of each informative
+/// direction's disagreement (`uᵀδ − δ_u`) over `scale`, plus the prior's weight times the
+/// biweight of the distance to its correction.
+fn fine_density(
+    directions: &[([f64; 2], f64)],
+    prior: Option<([f64; 2], f64)>,
+    correction: [f64; 2],
+    scale: f64,
+) -> f64 {
+    let prior = prior.map_or(0.0, |(p, weight)| {
+        weight * biweight((correction[0] - p[0]).hypot(correction[1] - p[1]) / scale)
+    });
+    directions.iter().fold(prior, |total, (u, along)| {
+        total + biweight((u[0] * correction[0] + u[1] * correction[1] - along) / scale)
+    })
+}
+
+/// The weighted normal equations of one mean-shift step at `c`: `H = Σ w u uᵀ` as (xx, xy,
+/// yy) and `g = Σ w u δ_u`, the prior adding `w I` and `w p`.
+fn fine_normal_equations(
+    directions: &[([f64; 2], f64)],
+    prior: Option<([f64; 2], f64)>,
+    c: [f64; 2],
+    scale: f64,
+) -> ([f64; 3], [f64; 2]) {
+    let (mut h, mut g) = ([0.0; 3], [0.0; 2]);
+    if let Some((p, weight)) = prior {
+        let w = weight * biweight((c[0] - p[0]).hypot(c[1] - p[1]) / scale);
+        h[0] += w;
+        h[2] += w;
+        g[0] += w * p[0];
+        g[1] += w * p[1];
+    }
+    for (u, along) in directions {
+        let w = biweight((u[0] * c[0] + u[1] * c[1] - along) / scale);
+        if w > 0.0 {
+            h[0] += w * u[0] * u[0];
+            h[1] += w * u[0] * u[1];
+            h[2] += w * u[1] * u[1];
+            g[0] += w * u[0] * along;
+            g[1] += w * u[1] * along;
+        }
+    }
+    (h, g)
 }
 
 /// [`Ballot::vote`] over `rows`.
