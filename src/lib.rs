@@ -22,6 +22,7 @@ pub mod simulate;
 pub mod stats;
 pub mod sweep;
 pub mod testing;
+#[cfg(feature = "rerun")]
 pub mod viz;
 
 pub use detector;

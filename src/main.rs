@@ -1051,15 +1051,7 @@ fn run_cmd(
     }
     let mut rep = report::Report::new(&outcome, &options.detector);
     // The paper's pipeline on the same scenario and seed, beside the configured detector.
-    let paper = detector::DetectorConfig::paper();
-    if options.detector != paper {
-        let paper_options = run::RunOptions {
-            detector: paper.clone(),
-            ..options.clone()
-        };
-        let paper_outcome = run::run(&sc, &paper_options, &mut run::NoObserver)?;
-        rep.paper_preset = Some(report::PresetSummary::new(&paper_outcome, &paper));
-    }
+    rep.paper_preset = report::paper_preset(&sc, &options)?;
     report::write_report_files(
         &staging,
         &rep,

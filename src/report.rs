@@ -246,6 +246,25 @@ fn num(v: Option<f64>) -> String {
     v.map_or_else(|| "n/a".to_string(), |v| format!("{v:.3}"))
 }
 
+/// The paper's pipeline (the `paper` preset) on the same scenario and options, as
+/// `urbanscan run` shows it beside the configured detector; `None` when the configured
+/// detector is the paper's.
+pub fn paper_preset(
+    scenario: &sim::Scenario,
+    options: &crate::run::RunOptions,
+) -> Result<Option<PresetSummary>, crate::run::RunError> {
+    let paper = detector::DetectorConfig::paper();
+    if options.detector == paper {
+        return Ok(None);
+    }
+    let paper_options = crate::run::RunOptions {
+        detector: paper.clone(),
+        ..options.clone()
+    };
+    let outcome = crate::run::run(scenario, &paper_options, &mut crate::run::NoObserver)?;
+    Ok(Some(PresetSummary::new(&outcome, &paper)))
+}
+
 /// The paper's Table I for this run, with the paper's own figures beside ours.
 pub fn table_one(r: &Report) -> String {
     let p = &r.probabilistic;

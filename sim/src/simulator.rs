@@ -144,6 +144,11 @@ impl Simulator {
         Some(frame)
     }
 
+    /// Number of frames produced so far (the index of the next one).
+    pub fn next_index(&self) -> u64 {
+        self.next
+    }
+
     /// Number of frames the whole duration gives.
     pub fn scan_count(&self) -> u64 {
         self.scan_count

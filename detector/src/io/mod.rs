@@ -107,6 +107,14 @@ pub(crate) fn check_scan(scan: &Scan, fields: &ScanFields) -> Result<(), String>
     Ok(())
 }
 
+/// Checks a scan given field by field (as ROS `LaserScan` names them), as every reader
+/// checks what it reads: finite stamp and angles, a non-zero increment, `range_min` ≤
+/// `range_max`, at most [`MAX_BEAMS`] beams over at most [`MAX_SPAN`]. The Python
+/// package's `Detector.process` uses it.
+pub fn check_ros_scan(scan: &Scan) -> Result<(), String> {
+    check_scan(scan, &ROS_FIELDS)
+}
+
 /// A scan read from a recording, with the recording's reference pose when it has one.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RecordedScan {
