@@ -22,6 +22,15 @@ cargo fmt --all -- --check
 echo "== cargo clippy"
 cargo clippy --workspace --all-targets --locked -- -D warnings
 
+# The Python package (python/) into the venv, for tests/python_package.rs. The dev profile,
+# whose workspace crates are built as the test profile's (Cargo.toml), so that it shares
+# target/debug with `cargo test`: only pyo3, numpy, the root library without rerun and the
+# extension itself are its own.
+echo "== the Python package: maturin develop into $venv"
+started=$SECONDS
+VIRTUAL_ENV="$PWD/$venv" "$venv/bin/maturin" develop --locked --strip -m python/Cargo.toml
+echo "== the Python package built in $((SECONDS - started)) s"
+
 echo "== cargo test"
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT
