@@ -53,6 +53,9 @@ fn shape_error(e: impl std::fmt::Display) -> PyErr {
 #[pyclass(module = "urbanscan", frozen)]
 struct Scenario {
     inner: sim::Scenario,
+    // The RON text when the source has its own (an OSM import's, with its attribution
+    // header, as `urbanscan import-osm` writes it).
+    text: Option<String>,
 }
 
 fn overrides_of(set: Option<&Bound<'_, PyDict>>) -> PyResult<BTreeMap<String, f64>> {
@@ -82,7 +85,7 @@ impl Scenario {
         let (inner, _) = py
             .detach(|| urbanscan::defaults::load_scenario(Some(&path), &overrides))
             .map_err(scenario_error)?;
-        Ok(Scenario { inner })
+        Ok(Scenario { inner, text: None })
     }
 
     /// The built-in default street scenario of `urbanscan run` (a busy 60-second street).
@@ -92,7 +95,7 @@ impl Scenario {
         let overrides = overrides_of(set)?;
         let (inner, _) =
             urbanscan::defaults::load_scenario(None, &overrides).map_err(scenario_error)?;
-        Ok(Scenario { inner })
+        Ok(Scenario { inner, text: None })
     }
 
     /// Parses scenario text (RON); `name` is used in messages.
@@ -104,7 +107,7 @@ impl Scenario {
             .map_err(scenario_error)?
             .instantiate(&overrides)
             .map_err(scenario_error)?;
-        Ok(Scenario { inner })
+        Ok(Scenario { inner, text: None })
     }
 
     /// A procedurally generated city (`urbanscan generate`): `blocks=(w, h)` street blocks,
@@ -126,7 +129,7 @@ impl Scenario {
         let inner = py
             .detach(|| sim::generate::generate(&options))
             .map_err(scenario_error)?;
-        Ok(Scenario { inner })
+        Ok(Scenario { inner, text: None })
     }
 
     /// An OpenStreetMap extract (`.osm.pbf`) as a scenario (`urbanscan import-osm`):
@@ -155,8 +158,10 @@ impl Scenario {
             .map_err(scenario_error)?;
         let name = import.scenario.name.clone();
         sim::scenario::validate(&import.scenario, &name).map_err(scenario_error)?;
+        let text = sim::osm::to_ron(&import);
         Ok(Scenario {
             inner: import.scenario,
+            text: Some(text),
         })
     }
 
@@ -166,12 +171,17 @@ impl Scenario {
     fn reference(py: Python<'_>, seed: u64) -> Self {
         Scenario {
             inner: py.detach(|| sim::reference::reference_city(seed)),
+            text: None,
         }
     }
 
-    /// The scenario as RON text (the format of scenario files).
+    /// The scenario as RON text (the format of scenario files; an OSM import's with the
+    /// header `urbanscan import-osm` writes).
     fn to_ron(&self) -> String {
-        sim::generate::to_ron(&self.inner)
+        match &self.text {
+            Some(text) => text.clone(),
+            None => sim::generate::to_ron(&self.inner),
+        }
     }
 
     /// The scenario's name.
@@ -683,8 +693,12 @@ fn config_from_py(
     }
     if let Ok(d) = config.cast::<PyDict>() {
         let json: String = py.import("json")?.call_method1("dumps", (d,))?.extract()?;
-        let parsed: detector::DetectorConfig =
-            serde_json::from_str(&json).map_err(|e| config_error(format!("config: {e}")))?;
+        let parsed: detector::DetectorConfig = serde_json::from_str(&json).map_err(|e| {
+            // The position is in the JSON text made here, not in anything the user wrote.
+            let text = e.to_string();
+            let text = text.split(" at line ").next().unwrap_or(&text).to_string();
+            config_error(format!("config: {text}"))
+        })?;
         parsed
             .validate()
             .map_err(|e| config_error(format!("config: {e}")))?;
@@ -1034,6 +1048,21 @@ fn run(
     json_to_py(py, &report)
 }
 
+/// `urbanscan bench`'s measurements (`urbanscan::bench::bench`), run inside this module:
+/// the Rust figures of the same build, beside which `benches/python_bench.py` measures
+/// the Python ones. Internal.
+#[pyfunction]
+#[pyo3(name = "_bench", signature = (scans=2000))]
+fn rust_bench(py: Python<'_>, scans: usize) -> PyResult<Py<PyAny>> {
+    if scans == 0 {
+        return Err(PyValueError::new_err("scans must be at least 1"));
+    }
+    let figures = py
+        .detach(|| urbanscan::bench::bench(scans))
+        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    json_to_py(py, &figures)
+}
+
 /// Simulate urban traffic scenes through a virtual SICK LMS200 and detect the moving
 /// objects in the scans.
 #[pymodule]
@@ -1048,6 +1077,7 @@ fn urbanscan_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Simulator>()?;
     m.add_class::<Detector>()?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(rust_bench, m)?)?;
     m.add("LABELS", PyTuple::new(py, LABELS)?)?;
     let classes = PyList::empty(py);
     for (_, name) in sim::truth::CLASS_MAP {
