@@ -22,10 +22,10 @@ cargo fmt --all -- --check
 echo "== cargo clippy"
 cargo clippy --workspace --all-targets --locked -- -D warnings
 
-# The Python package (python/) into the venv, for tests/python_package.rs. The dev profile,
-# whose workspace crates are built as the test profile's (Cargo.toml), so that it shares
-# target/debug with `cargo test`: only pyo3, numpy, the root library without rerun and the
-# extension itself are its own.
+# The Python package (python/) into the venv, for tests/python_package.rs: the dev profile
+# (no release LTO), whose workspace crates are built at the test profile's level
+# (Cargo.toml), in target/debug beside `cargo test`'s artifacts. Crates whose features the
+# package's own build resolves as the workspace does are shared; the rest are built again.
 echo "== the Python package: maturin develop into $venv"
 started=$SECONDS
 VIRTUAL_ENV="$PWD/$venv" "$venv/bin/maturin" develop --locked --strip -m python/Cargo.toml
