@@ -207,3 +207,7 @@ def run(
 ) -> Dict[str, Any]:
     """The loop of ``urbanscan run``: simulate, detect, score. Returns the report
     (``report.json``'s content), with the paper preset beside the configured detector."""
+
+def _bench(scans: int = 2000) -> Dict[str, float]:
+    """Internal: ``urbanscan bench``'s measurements (raycast, simulator, detector, loop rates
+    on the reference city) run inside this module, for ``benches/python_bench.py``."""

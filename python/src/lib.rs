@@ -146,6 +146,20 @@ impl Scenario {
         parked_cars: bool,
     ) -> PyResult<Self> {
         let traffic: sim::osm::TrafficLevel = traffic.parse().map_err(scenario_error)?;
+        if let Some(b) = bbox
+            && ![b.0, b.1, b.2, b.3].iter().all(|v| v.is_finite())
+        {
+            return Err(ScenarioError::new_err(format!(
+                "bbox: every number must be finite, got {b:?}"
+            )));
+        }
+        if let Some(o) = origin
+            && !(o.0.is_finite() && o.1.is_finite())
+        {
+            return Err(ScenarioError::new_err(format!(
+                "origin: every number must be finite, got {o:?}"
+            )));
+        }
         let options = sim::osm::ImportOptions {
             bbox: bbox.map(|(a, b, c, d)| [a, b, c, d]),
             origin,
@@ -609,7 +623,10 @@ impl Simulator {
         }
         let beams = self.inner.beam_count();
         let remaining = self.inner.scan_count().saturating_sub(self.position());
-        let cap = n.min(usize::try_from(remaining).unwrap_or(usize::MAX));
+        // Reserved up front for what is left, at most 1,024 frames (beyond, the columns grow).
+        let cap = n
+            .min(usize::try_from(remaining).unwrap_or(usize::MAX))
+            .min(1024);
         let inner = &mut self.inner;
         let stack = py.detach(|| {
             let mut stack = Stack::new(cap, beams);
@@ -748,6 +765,17 @@ fn describe_array(a: &Bound<'_, PyAny>) -> String {
 }
 
 fn ranges_from_py(a: &Bound<'_, PyAny>) -> PyResult<Vec<f32>> {
+    if let Ok(u) = a.cast::<PyUntypedArray>()
+        && u.ndim() == 1
+        && u.len() > detector::io::MAX_BEAMS
+    {
+        // Refused before the copy (the scan check below says the same of smaller arrays).
+        return Err(PyValueError::new_err(format!(
+            "field `ranges`: {} beams, more than the limit of {} per scan",
+            u.len(),
+            detector::io::MAX_BEAMS
+        )));
+    }
     let array = a
         .cast::<PyArray1<f32>>()
         .map_err(|_| match a.cast::<PyUntypedArray>() {

@@ -268,6 +268,10 @@ def test_generate_and_from_osm_give_the_cli_text(binary, tmp_path):
     assert urbanscan.Scenario.from_ron(again.to_ron()).to_ron() == again.to_ron()
     with pytest.raises(urbanscan.ScenarioError, match="no-such"):
         urbanscan.Scenario.from_osm(ROOT / "assets/no-such.osm.pbf")
+    with pytest.raises(urbanscan.ScenarioError, match="finite"):
+        urbanscan.Scenario.from_osm(pbf, bbox=(math.nan, 60.1, 24.9, 60.2))
+    with pytest.raises(urbanscan.ScenarioError):
+        urbanscan.Scenario.generate(1, blocks=(0, 4))
 
 
 # --- detection -----------------------------------------------------------------------
