@@ -24,11 +24,12 @@ cargo clippy --workspace --all-targets --locked -- -D warnings
 
 # The Python package (python/) into the venv, for tests/python_package.rs: the dev profile
 # (no release LTO), whose workspace crates are built at the test profile's level
-# (Cargo.toml), in target/debug beside `cargo test`'s artifacts. Crates whose features the
-# package's own build resolves as the workspace does are shared; the rest are built again.
+# (Cargo.toml), in target/debug beside `cargo test`'s artifacts, which it shares where the
+# features agree. No `--strip`: it changes the profile of every crate, which would then
+# all be built twice.
 echo "== the Python package: maturin develop into $venv"
 started=$SECONDS
-VIRTUAL_ENV="$PWD/$venv" "$venv/bin/maturin" develop --locked --strip -m python/Cargo.toml
+VIRTUAL_ENV="$PWD/$venv" "$venv/bin/maturin" develop --locked -m python/Cargo.toml
 echo "== the Python package built in $((SECONDS - started)) s"
 
 echo "== cargo test"
