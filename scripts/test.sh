@@ -22,6 +22,16 @@ cargo fmt --all -- --check
 echo "== cargo clippy"
 cargo clippy --workspace --all-targets --locked -- -D warnings
 
+# The Python package (python/) into the venv, for tests/python_package.rs: the dev profile
+# (no release LTO), whose workspace crates are built at the test profile's level
+# (Cargo.toml), in target/debug beside `cargo test`'s artifacts, which it shares where the
+# features agree. No `--strip`: it changes the profile of every crate, which would then
+# all be built twice.
+echo "== the Python package: maturin develop into $venv"
+started=$SECONDS
+VIRTUAL_ENV="$PWD/$venv" "$venv/bin/maturin" develop --locked -m python/Cargo.toml
+echo "== the Python package built in $((SECONDS - started)) s"
+
 echo "== cargo test"
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT
