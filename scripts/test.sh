@@ -29,7 +29,7 @@ cargo clippy --workspace --all-targets --locked -- -D warnings
 # all be built twice.
 echo "== the Python package: maturin develop into $venv"
 started=$SECONDS
-VIRTUAL_ENV="$PWD/$venv" "$venv/bin/maturin" develop --locked -m python/Cargo.toml
+VIRTUAL_ENV="$PWD/$venv" "$venv/bin/maturin" develop --locked --profile dev -m python/Cargo.toml
 echo "== the Python package built in $((SECONDS - started)) s"
 
 echo "== cargo test"
