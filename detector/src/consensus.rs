@@ -44,11 +44,11 @@
 //! corrections under Tukey's biweight kernel of width `fine_scale`: the density at `δ` is
 //! `Σ (1 − (uᵀδ − δ_c,u)²/s²)²` over the informative directions of all segments (terms
 //! with `|uᵀδ − δ_c,u| ≥ s` add nothing). Mean shift (iteratively reweighted least squares
-//! with those weights) runs from no correction and from each segment's own correction;
-//! the densest end point wins if it beats no correction by `fine_margin`, and moves the
-//! estimate along the directions its weights constrain by at least `min_objects`. It is a
-//! robust M-estimate with one vote per object (Tukey's biweight, as in Black and Rangarajan
-//! 1996 on outlier processes), run from many starts because the density has several modes.
+//! with those weights) runs from the three densest of: no correction, the prior's
+//! correction and each segment's own correction; the densest end point wins if it beats no
+//! correction by `fine_margin`, and moves the estimate along the directions its weights
+//! constrain by at least `min_objects`. It is a robust M-estimate with one vote per object
+//! (Tukey's biweight), run from several starts because the density has several modes.
 //!
 //! A trusted prior (the constant-velocity guess or odometry) votes too, with weight
 //! `fine_prior_weight` at its own correction, so that a scene split evenly between the
