@@ -152,7 +152,8 @@ fn a_run_records_the_whole_loop_in_run_rrd() {
     }
     // Registration exists from the second scan on; cluster counts and rates every scan.
     assert_eq!(rows.get("/metrics/icp/rmse"), Some(&(frames - 1)));
-    assert_eq!(rows.get("/metrics/icp/iterations"), Some(&(frames - 1)));
+    // (plus one static row: the series' name, for the blueprint's time series view)
+    assert_eq!(rows.get("/metrics/icp/iterations"), Some(&frames));
     assert_eq!(rows.get("/metrics/icp/degeneracy"), Some(&(frames - 1)));
     assert_eq!(rows.get("/metrics/clusters/total"), Some(&frames));
     assert_eq!(rows.get("/metrics/frames_per_s"), Some(&(frames - 1)));
@@ -280,6 +281,167 @@ fn a_run_records_the_whole_loop_in_run_rrd() {
             .collect();
         assert_eq!(recorded, labels, "track ids of /{space}/tracks/velocity");
     }
+}
+
+/// The output of `rerun rrd print` at `verbosity` (`-v`, `-vvv`, …).
+fn printed(rrd: &Path, verbosity: &str) -> String {
+    let (ok, text) = common::rerun_cli_run(&[
+        OsStr::new("rrd"),
+        OsStr::new("print"),
+        OsStr::new(verbosity),
+        rrd.as_os_str(),
+    ]);
+    assert!(ok, "rerun rrd print {verbosity} failed:\n{text}");
+    text
+}
+
+/// Per entity path, the components of its chunks (`Archetype:component`), from the
+/// `data columns: [/path@Archetype:component …]` of `rerun rrd print -v`.
+fn printed_components(text: &str) -> BTreeMap<String, Vec<String>> {
+    let mut components: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    for line in text.lines().filter(|l| l.starts_with("Chunk(")) {
+        let mut parts = line.split(" - ");
+        let path = parts.nth(1).unwrap_or_default().trim().to_string();
+        let columns = line
+            .split("data columns: [")
+            .nth(1)
+            .unwrap_or_default()
+            .trim_end_matches(']');
+        let entry = components.entry(path).or_default();
+        for column in columns.split_whitespace() {
+            if let Some((_, component)) = column.split_once('@') {
+                entry.push(component.to_string());
+            }
+        }
+    }
+    components
+}
+
+#[test]
+fn the_recording_carries_the_default_blueprint_and_static_geometry_no_labels() {
+    let scratch = common::scratch("rerun-blueprint");
+    let out = scratch.join("out");
+    let scenario = common::data("small-street.ron");
+    let o = common::run(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--duration",
+        "0.3",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        o.status.success(),
+        "run failed:\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let rrd = out.join("run.rrd");
+    assert_verified(&rrd);
+
+    // The blueprint store: its views by name, class and origin, and its activation.
+    let text = printed(&rrd, "-vvv");
+    assert!(
+        text.contains("StoreId(\n        Blueprint,\n        \"urbanscan\""),
+        "no blueprint store for the urbanscan application in the recording"
+    );
+    assert!(
+        text.lines()
+            .any(|l| l.starts_with("BlueprintActivationCommand(")
+                && l.contains("make_active: true")
+                && l.contains("make_default: true")),
+        "the blueprint is not activated"
+    );
+    let views: Vec<Vec<String>> = text
+        .lines()
+        .filter(|l| l.contains("┆ [") && l.contains("row_"))
+        .map(|l| {
+            l.split('┆')
+                .map(|cell| {
+                    cell.trim_matches(|c: char| c == '│' || c.is_whitespace())
+                        .to_string()
+                })
+                .collect()
+        })
+        .collect();
+    let view = |class: &str, name: &str, origin: &str| {
+        views.iter().any(|cells| {
+            cells.iter().any(|c| c == &format!("[{class}]"))
+                && cells.iter().any(|c| c == &format!("[{name}]"))
+                && cells.iter().any(|c| c == &format!("[{origin}]"))
+        })
+    };
+    for (class, name, origin) in [
+        ("2D", "Sensor", "/sensor"),
+        ("2D", "World (following the ego)", "/world/follow"),
+        ("TimeSeries", "Rates and registration", "/"),
+        ("TextDocument", "Table I so far", "/report/table_one"),
+        ("TextDocument", "Legend", "/report/legend"),
+        ("TextLog", "Log", "/log"),
+    ] {
+        assert!(
+            view(class, name, origin),
+            "no {class} view {name:?} at {origin} in the blueprint"
+        );
+    }
+    let components = printed_components(&printed(&rrd, "-v"));
+    let has = |path: &str, component: &str| {
+        components
+            .get(path)
+            .is_some_and(|c| c.iter().any(|x| x == component))
+    };
+    assert!(has("/viewport", "ViewportBlueprint:root_container"));
+    // Both 2D views open at set bounds (the world view's around the ego).
+    let bounded = components
+        .iter()
+        .filter(|(p, c)| {
+            p.starts_with("/view/")
+                && p.ends_with("/VisualBounds2D")
+                && c.iter().any(|x| x == "VisualBounds2D:range")
+        })
+        .count();
+    assert_eq!(bounded, 2, "visual bounds of the two 2D views");
+    assert!(has("/report/legend", "TextDocument:text"));
+    assert!(has("/report/table_one", "TextDocument:text"));
+    assert!(has("/world/follow", "Transform3D:translation"));
+
+    // Labels: none on the static geometry nor on the ground-truth outlines; on the
+    // moving objects' label points and on the detections.
+    let statics: Vec<&String> = components
+        .keys()
+        .filter(|p| p.starts_with("/world/static/"))
+        .collect();
+    assert_eq!(statics.len(), 5, "static layers: {statics:?}");
+    for path in statics.iter().map(|p| p.as_str()).chain([
+        "/world/truth/boxes",
+        "/sensor/truth/boxes",
+        "/sensor/fov",
+    ]) {
+        let c = &components[path];
+        assert!(
+            c.iter().any(|x| x.ends_with(":strips")),
+            "{path} has its geometry: {c:?}"
+        );
+        assert!(
+            !c.iter()
+                .any(|x| x.ends_with(":labels") || x.starts_with("TextDocument")),
+            "{path} carries labels: {c:?}"
+        );
+    }
+    for (path, component) in [
+        ("/world/truth/labels", "Points2D:labels"),
+        ("/sensor/truth/labels", "Points2D:labels"),
+        ("/sensor/detector/dynamic", "Boxes2D:labels"),
+        ("/sensor/tracks/velocity", "Arrows2D:labels"),
+        ("/sensor/score/outcomes", "Points2D:labels"),
+    ] {
+        assert!(
+            has(path, component),
+            "{path} has no {component}: {:?}",
+            components.get(path)
+        );
+    }
+    // Returns by outcome in the sensor view.
+    assert!(has("/sensor/score/returns", "Points2D:positions"));
 }
 
 /// Per frame, the ids of the confirmed tracks of a run of `path` (the binary's defaults).

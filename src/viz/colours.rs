@@ -20,6 +20,58 @@ pub const CLASS_COLOURS: [[u8; 3]; 9] = [
     [255, 80, 170],
 ];
 
+/// A person's name for each colour of [`CLASS_COLOURS`], same order.
+pub const CLASS_COLOUR_NAMES: [&str; 9] = [
+    "grey",
+    "blue-grey",
+    "yellow",
+    "green",
+    "brown",
+    "purple",
+    "blue",
+    "cyan",
+    "pink",
+];
+
+/// The legend of the recording (a Markdown text document): the class colours of the
+/// static geometry and the returns, which carry no labels, and the colours of the
+/// detector's and the scorer's layers.
+pub fn legend_markdown() -> String {
+    use std::fmt::Write as _;
+    let mut s = String::from(
+        "**Legend.** Static geometry (buildings, furniture, parked cars) and the returns \
+         are coloured by their ground-truth class and carry no labels; hover over one to \
+         see its class. Labels are on moving objects within range and on detections.\n\n\
+         | class | colour |\n|---|---|\n",
+    );
+    for ((_, name), colour) in CLASS_MAP.iter().zip(CLASS_COLOUR_NAMES).skip(1) {
+        let _ = writeln!(s, "| {name} | {colour} |");
+    }
+    s.push_str(
+        "\n| layer | colour |\n|---|---|\n\
+         | returns by outcome (sensor view): TP / FP / FN / TN | green / red / orange / white |\n\
+         | cluster 3σ ellipse: dynamic / static / not classified | red / grey / yellow |\n\
+         | previous clusters (ICP-aligned) | light blue |\n\
+         | association (previous → current mean) | white line |\n\
+         | dynamic detection (3σ box, labelled with its score) | red box |\n\
+         | occlusion demotion | magenta dot |\n\
+         | confirmed track: moving / static (arrow = 1 s, 2σ ellipse) | orange / sky blue |\n\
+         | ground-truth outline (labelled when moving within range) | class colour |\n\
+         | ego, trail, field of view | white |\n\
+         | routes | dark grey |\n\n\
+         Time series: TPR and FPR so far (probabilistic), registration translation error (m), \
+         ICP iterations; red crosses mark scans whose registration failed.\n",
+    );
+    s
+}
+
+/// Outcome colour of a return in a cluster scored true negative.
+pub const TRUE_NEGATIVE: [u8; 4] = [235, 235, 235, 255];
+/// Outcome colour of a return in a cluster not counted (ignored by the scorer).
+pub const IGNORED: [u8; 4] = [120, 120, 120, 255];
+/// Marker colour of the scans whose registration failed.
+pub const REGISTRATION_FAILED: [u8; 4] = [255, 40, 40, 255];
+
 /// The annotation context: every class id with its name and colour.
 pub fn annotation_context() -> rerun::AnnotationContext {
     let classes: Vec<ClassDescriptionMapElem> = CLASS_MAP

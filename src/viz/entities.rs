@@ -11,7 +11,9 @@
 //! only), `detector/` (clusters, the aligned previous buffer, associations, dynamic
 //! detections, occlusion demotions), `tracks/` (the tracker's confirmed tracks: id,
 //! velocity, velocity covariance) and `score/outcomes` (TP/FP/FN markers; simulated
-//! runs only). Time series live under `metrics/`, text entries under `log`.
+//! runs only). Time series live under `metrics/`, text entries under `log`, the Table I
+//! so far and the colour legend under `report/`. The default layout is in
+//! [`super::blueprint`].
 
 /// The world space.
 pub const WORLD: &str = "world";
@@ -41,6 +43,9 @@ pub const RETURNS: &str = "scan/returns";
 pub const TRUTH_BOXES: &str = "truth/boxes";
 /// Ground-truth velocities (1 s arrows), relative to a space root.
 pub const TRUTH_VELOCITY: &str = "truth/velocity";
+/// Labels of the ground-truth moving objects within range (class, id, speed), as points
+/// at their centres, relative to a space root: the only labels of the ground truth.
+pub const TRUTH_LABELS: &str = "truth/labels";
 /// Clusters' 3σ ellipses (eq. 2), relative to a space root.
 pub const CLUSTERS: &str = "detector/clusters";
 /// The earlier clusters, ICP-aligned into the current frame, relative to a space root.
@@ -61,8 +66,19 @@ pub const TRACK_COVARIANCE: &str = "tracks/covariance";
 /// Scoring outcomes (TP, FP at cluster means; FN at missed objects), relative to a space root.
 pub const OUTCOMES: &str = "score/outcomes";
 
-/// Text log: collisions, ICP non-convergence, empty scans.
+/// The current scan's returns of the scored clusters, coloured by the cluster's outcome
+/// (TP, FP, FN, TN; probabilistic scheme), relative to a space root.
+pub const OUTCOME_RETURNS: &str = "score/returns";
+
+/// Text log: collisions, runs of failed registrations, runs of empty scans.
 pub const LOG: &str = "log";
+/// The world view's origin: a frame at the ego's position (translation only, world
+/// axes), so that the world view follows the ego.
+pub const FOLLOW: &str = "world/follow";
+/// Table I so far (Markdown text document, updated as the run goes; simulated runs).
+pub const TABLE: &str = "report/table_one";
+/// The legend of the colours (static Markdown text document).
+pub const LEGEND: &str = "report/legend";
 
 /// ICP root-mean-square error, metres.
 pub const ICP_RMSE: &str = "metrics/icp/rmse";
@@ -74,6 +90,9 @@ pub const ICP_DEGENERACY: &str = "metrics/icp/degeneracy";
 pub const ICP_INLIERS: &str = "metrics/icp/inlier_fraction";
 /// Registration translation error against the truth, metres.
 pub const REG_TRANSLATION: &str = "metrics/registration/translation_error";
+/// Scans whose registration failed (ICP did not converge): a point of value 1 at each,
+/// the timeline's marker of failing scans.
+pub const REG_FAILED: &str = "metrics/registration/failed";
 /// Registration rotation error against the truth, radians.
 pub const REG_ROTATION: &str = "metrics/registration/rotation_error";
 /// Clusters per frame.

@@ -7,15 +7,24 @@
 //! ground-truth boxes and velocities, the detector's clusters, previous buffer,
 //! associations, dynamic detections and occlusion demotions, the tracker's confirmed
 //! tracks (id, velocity arrow, 2σ velocity-covariance ellipse), and the scoring outcomes;
-//! time series (ICP, clusters, running TPR/FPR, frames/s) and a text log of notable events.
-//! [`DetectRecorder`] does the same for recorded logs (`urbanscan detect`), without the
+//! time series (ICP, clusters, running TPR/FPR, frames/s, failed registrations), the
+//! Table I so far, and a text log of notable events (one row per run of consecutive
+//! failing scans, not one per scan). [`DetectRecorder`] does the same for recorded logs (`urbanscan detect`), without the
 //! ground-truth layers. The entity tree is described in [`entities`]; class colours come
 //! from an annotation context keyed by the simulator's class ids ([`colours`]).
+//!
+//! What a person sees: every recording carries the default layout of [`blueprint`] (the
+//! sensor view large, the world view following the ego, the series, the Table I, the
+//! legend and, behind it, the log). Labels are kept for what they help with: moving
+//! objects within range and detections; static geometry carries none (its class shows
+//! by colour, explained in the legend). Radii and line widths are in UI points, so that
+//! returns, outlines and ellipses stay visible at any zoom.
 //!
 //! Logging stays cheap: every layer is one entity holding one batch per scan (no entity
 //! per point), the static scene is logged once, and the time series are buffered and
 //! sent as columns every [`SERIES_BATCH`] scans.
 
+pub mod blueprint;
 pub mod colours;
 pub mod entities;
 pub mod shapes;
@@ -27,8 +36,9 @@ use std::time::{Duration, Instant};
 use detector::{DetectorConfig, FrameResult, Label};
 use rerun::sink::LogSink;
 use rerun::{
-    Arrows2D, Boxes2D, EntityPath, LineStrips2D, Points2D, RecordingStream, Scalars, TextLog,
-    TextLogLevel, TimeColumn,
+    Arrows2D, Boxes2D, EntityPath, LineStrips2D, Points2D, RecordingStream, Scalars, SeriesLines,
+    SeriesPoints, TextDocument, TextLog, TextLogLevel, TimeColumn, Transform3D,
+    components::{MarkerShape, Radius},
 };
 use sim::{Frame, Simulator};
 
@@ -66,6 +76,57 @@ const SIGMAS: f64 = 3.0;
 const TRACK_SIGMAS: f64 = 2.0;
 /// Track velocity arrows show this many seconds of motion.
 const TRACK_ARROW_S: f64 = 1.0;
+/// Radii and half line widths, in UI points (rerun draws them at this size at any zoom).
+mod widths {
+    /// A static return.
+    pub const RETURN: f32 = 1.5;
+    /// A return on a moving object.
+    pub const MOVING_RETURN: f32 = 2.5;
+    /// A return of a scored cluster, coloured by outcome (over the return).
+    pub const OUTCOME_RETURN: f32 = 2.5;
+    /// Static outlines (buildings, furniture, parked cars).
+    pub const STATIC: f32 = 0.75;
+    /// Agent routes.
+    pub const ROUTE: f32 = 0.5;
+    /// The ego's route.
+    pub const EGO_ROUTE: f32 = 0.75;
+    /// The ego outline.
+    pub const EGO: f32 = 1.25;
+    /// The ego trail.
+    pub const TRAIL: f32 = 1.0;
+    /// The field of view.
+    pub const FOV: f32 = 0.75;
+    /// Ground-truth outlines.
+    pub const TRUTH: f32 = 1.0;
+    /// The dot a ground-truth label hangs on.
+    pub const TRUTH_LABEL_DOT: f32 = 1.5;
+    /// Velocity arrows.
+    pub const ARROW: f32 = 1.0;
+    /// Cluster ellipses.
+    pub const CLUSTER: f32 = 1.25;
+    /// Previous (aligned) cluster ellipses.
+    pub const PREVIOUS: f32 = 0.75;
+    /// Association lines.
+    pub const ASSOCIATION: f32 = 1.0;
+    /// Dynamic detection boxes.
+    pub const DYNAMIC: f32 = 1.5;
+    /// Occlusion demotion markers.
+    pub const OCCLUDED: f32 = 4.0;
+    /// Track velocity arrows.
+    pub const TRACK_ARROW: f32 = 1.5;
+    /// Track velocity-covariance ellipses.
+    pub const TRACK_ELLIPSE: f32 = 0.75;
+    /// Scoring outcome markers (TP, FP at cluster means, FN at missed objects).
+    pub const OUTCOME: f32 = 5.0;
+}
+
+/// A radius (or half line width) of `points` UI points.
+fn ui(points: f32) -> Radius {
+    Radius::new_ui_points(points)
+}
+
+/// The Table I so far is logged on the first scan and every this many scans after.
+const TABLE_EVERY: u64 = 25;
 
 /// Where a recording goes.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
@@ -257,9 +318,12 @@ fn open(name: &str, sinks: &Sinks) -> Result<(RecordingStream, LiveStatus), VizE
         // Nowhere to send to (no file, no viewer): a disabled stream costs nothing.
         RecordingStream::disabled()
     } else {
-        builder
+        let rec = builder
             .set_sinks(list)
-            .map_err(|e| VizError::Stream(e.to_string()))?
+            .map_err(|e| VizError::Stream(e.to_string()))?;
+        // The default layout travels with the recording: into the file, to the live viewer.
+        blueprint::send_default(&rec).map_err(|e| VizError::Stream(e.to_string()))?;
+        rec
     };
     Ok((rec, status))
 }
@@ -290,6 +354,7 @@ struct Space {
     returns: EntityPath,
     truth_boxes: EntityPath,
     truth_velocity: EntityPath,
+    truth_labels: EntityPath,
     clusters: EntityPath,
     previous: EntityPath,
     associations: EntityPath,
@@ -298,6 +363,7 @@ struct Space {
     track_velocity: EntityPath,
     track_covariance: EntityPath,
     outcomes: EntityPath,
+    outcome_returns: EntityPath,
 }
 
 impl Space {
@@ -309,6 +375,7 @@ impl Space {
             returns: p(entities::RETURNS),
             truth_boxes: p(entities::TRUTH_BOXES),
             truth_velocity: p(entities::TRUTH_VELOCITY),
+            truth_labels: p(entities::TRUTH_LABELS),
             clusters: p(entities::CLUSTERS),
             previous: p(entities::PREVIOUS),
             associations: p(entities::ASSOCIATIONS),
@@ -317,6 +384,7 @@ impl Space {
             track_velocity: p(entities::TRACK_VELOCITY),
             track_covariance: p(entities::TRACK_COVARIANCE),
             outcomes: p(entities::OUTCOMES),
+            outcome_returns: p(entities::OUTCOME_RETURNS),
         }
     }
 }
@@ -344,6 +412,68 @@ impl EgoShape {
     }
 }
 
+/// What a run of consecutive problem scans is about.
+#[derive(Clone, Copy, Debug)]
+enum Problem {
+    /// ICP did not converge.
+    Registration,
+    /// The scan had no returns.
+    Empty,
+}
+
+/// A run of consecutive problem scans, reported as one log row when it ends.
+#[derive(Clone, Copy, Debug)]
+struct Streak {
+    first: i64,
+    first_secs: f64,
+    last: i64,
+    count: u64,
+    worst_rmse: f64,
+    max_iterations: u32,
+}
+
+impl Streak {
+    /// Adds the scan `scan` (a problem scan when `failing`) to the open run in `slot`;
+    /// returns the run that ended, if one did (a good scan, or a gap in the scans).
+    fn step(
+        slot: &mut Option<Streak>,
+        failing: bool,
+        scan: i64,
+        secs: f64,
+        rmse: f64,
+        iterations: u32,
+    ) -> Option<Streak> {
+        let mut ended = None;
+        if let Some(open) = slot.as_mut() {
+            if failing && scan == open.last.saturating_add(1) {
+                open.last = scan;
+                open.count += 1;
+                if rmse.is_finite() {
+                    open.worst_rmse = if open.worst_rmse.is_finite() {
+                        open.worst_rmse.max(rmse)
+                    } else {
+                        rmse
+                    };
+                }
+                open.max_iterations = open.max_iterations.max(iterations);
+                return None;
+            }
+            ended = slot.take();
+        }
+        if failing {
+            *slot = Some(Streak {
+                first: scan,
+                first_secs: secs,
+                last: scan,
+                count: 1,
+                worst_rmse: rmse,
+                max_iterations: iterations,
+            });
+        }
+        ended
+    }
+}
+
 /// The part shared by simulated runs and recorded logs: the stream, the spaces, the
 /// buffered series, the ego trail and the detector layers.
 struct Recorder {
@@ -363,6 +493,13 @@ struct Recorder {
     frame_period: Option<f64>,
     scans: u64,
     error: Option<String>,
+    /// The current scan and its time (on the run's duration timeline `time_name`).
+    now: (i64, f64),
+    time_name: &'static str,
+    /// The scans whose registration failed, not yet reported (consecutive).
+    failed: Option<Streak>,
+    /// The empty scans, not yet reported (consecutive).
+    empty: Option<Streak>,
     /// Reused per scan: the returns in the sensor frame and in the world frame.
     in_sensor: Vec<[f32; 2]>,
     in_world: Vec<[f32; 2]>,
@@ -381,6 +518,7 @@ mod series {
     pub const ROTATION: usize = 8;
     pub const TPR: usize = 9;
     pub const FPR: usize = 10;
+    pub const FAILED: usize = 11;
 }
 
 impl Recorder {
@@ -399,6 +537,7 @@ impl Recorder {
             entities::REG_ROTATION,
             entities::RUNNING_TPR,
             entities::RUNNING_FPR,
+            entities::REG_FAILED,
         ]
         .into_iter()
         .map(Series::new)
@@ -422,11 +561,34 @@ impl Recorder {
             frame_period: None,
             scans: 0,
             error: None,
+            now: (0, 0.0),
+            time_name: SIM_TIME_TIMELINE,
+            failed: None,
+            empty: None,
             in_sensor: Vec::new(),
             in_world: Vec::new(),
         };
         let context = colours::annotation_context();
         recorder.log_static("/", &context);
+        let legend = TextDocument::from_markdown(colours::legend_markdown());
+        recorder.log_static(entities::LEGEND, &legend);
+        // Series names and styles; failed registrations are red crosses on the timeline.
+        for (path, name) in [
+            (entities::RUNNING_TPR, "TPR so far"),
+            (entities::RUNNING_FPR, "FPR so far"),
+            (entities::REG_TRANSLATION, "registration error (m)"),
+            (entities::ICP_ITERATIONS, "ICP iterations"),
+        ] {
+            recorder.log_static(path, &SeriesLines::new().with_names([name]));
+        }
+        recorder.log_static(
+            entities::REG_FAILED,
+            &SeriesPoints::new()
+                .with_names(["registration failed"])
+                .with_colors([colours::REGISTRATION_FAILED])
+                .with_markers([MarkerShape::Cross])
+                .with_marker_sizes([4.0]),
+        );
         Ok(recorder)
     }
 
@@ -459,6 +621,8 @@ impl Recorder {
         let scan = i64::try_from(scan).unwrap_or(i64::MAX);
         self.rec.set_time_sequence(SCAN_TIMELINE, scan);
         self.rec.set_duration_secs(time_name, secs);
+        self.now = (scan, secs);
+        self.time_name = time_name;
         if let Some(last) = self.last_frame {
             let dt = now.duration_since(last).as_secs_f64();
             let smoothed = match self.frame_period {
@@ -535,7 +699,9 @@ impl Recorder {
             let path = self.sensor.fov.clone();
             self.log_static(
                 path,
-                &LineStrips2D::new([strip]).with_colors([colours::FIELD_OF_VIEW]),
+                &LineStrips2D::new([strip])
+                    .with_colors([colours::FIELD_OF_VIEW])
+                    .with_radii([ui(widths::FOV)]),
             );
         }
         let strip: Vec<[f32; 2]> = self
@@ -546,7 +712,18 @@ impl Recorder {
         let path = self.world.fov.clone();
         self.log(
             path,
-            &LineStrips2D::new([strip]).with_colors([colours::FIELD_OF_VIEW]),
+            &LineStrips2D::new([strip])
+                .with_colors([colours::FIELD_OF_VIEW])
+                .with_radii([ui(widths::FOV)]),
+        );
+    }
+
+    /// The frame the world view follows: the sensor's position, world axes.
+    fn log_follow(&mut self, world_from_sensor: &Rigid) {
+        let [x, y] = world_from_sensor.translation();
+        self.log(
+            entities::FOLLOW,
+            &Transform3D::from_translation([x as f32, y as f32, 0.0]),
         );
     }
 
@@ -565,12 +742,12 @@ impl Recorder {
             entities::EGO_TRAIL,
             &LineStrips2D::new([strip])
                 .with_colors([colours::EGO])
-                .with_radii([0.08f32]),
+                .with_radii([ui(widths::TRAIL)]),
         );
     }
 
     /// Logs the returns held in `in_sensor` / `in_world` with optional class ids and radii.
-    fn log_returns(&mut self, class_ids: Option<&[u16]>, radii: Option<&[f32]>) {
+    fn log_returns(&mut self, class_ids: Option<&[u16]>, radii: Option<&[Radius]>) {
         for world in [false, true] {
             let (path, points) = if world {
                 (self.world.returns.clone(), &self.in_world)
@@ -584,10 +761,53 @@ impl Recorder {
             };
             archetype = match radii {
                 Some(r) => archetype.with_radii(r.iter().copied()),
-                None => archetype.with_radii([0.06f32]),
+                None => archetype.with_radii([ui(widths::RETURN)]),
             };
             let result = self.rec.log(path, &archetype);
             self.note(result);
+        }
+    }
+
+    /// Notes whether the current scan is empty; reports a run of empty scans when it ends.
+    fn note_empty(&mut self, empty: bool) {
+        let (scan, secs) = self.now;
+        if let Some(streak) = Streak::step(&mut self.empty, empty, scan, secs, f64::NAN, 0) {
+            self.report_streak(Problem::Empty, &streak);
+        }
+    }
+
+    /// One log row for a run of consecutive problem scans, at the time of its first scan.
+    fn report_streak(&mut self, problem: Problem, streak: &Streak) {
+        let scans = if streak.first == streak.last {
+            format!("scan {}", streak.first)
+        } else {
+            format!(
+                "scans {}\u{2013}{} ({} scans)",
+                streak.first, streak.last, streak.count
+            )
+        };
+        let text = match problem {
+            Problem::Registration => format!(
+                "registration failed on {scans}: ICP did not converge (worst RMSE {:.3} m, up to {} iterations)",
+                streak.worst_rmse, streak.max_iterations
+            ),
+            Problem::Empty => format!("no returns on {scans} (empty scans)"),
+        };
+        self.rec.set_time_sequence(SCAN_TIMELINE, streak.first);
+        self.rec
+            .set_duration_secs(self.time_name, streak.first_secs);
+        self.text(TextLogLevel::WARN, text);
+        self.rec.set_time_sequence(SCAN_TIMELINE, self.now.0);
+        self.rec.set_duration_secs(self.time_name, self.now.1);
+    }
+
+    /// Reports the runs of problem scans still open (at the end of the recording).
+    fn report_open_streaks(&mut self) {
+        if let Some(streak) = self.failed.take() {
+            self.report_streak(Problem::Registration, &streak);
+        }
+        if let Some(streak) = self.empty.take() {
+            self.report_streak(Problem::Empty, &streak);
         }
     }
 
@@ -599,13 +819,18 @@ impl Recorder {
             self.push(series::DEGENERACY, scan, secs, r.degeneracy);
             self.push(series::INLIERS, scan, secs, r.inlier_fraction);
             if !r.converged {
-                self.text(
-                    TextLogLevel::WARN,
-                    format!(
-                        "scan {scan}: ICP did not converge ({} iterations, RMSE {:.3} m, degeneracy {:.3})",
-                        r.iterations, r.rmse, r.degeneracy
-                    ),
-                );
+                self.push(series::FAILED, scan, secs, 1.0);
+            }
+            let done = Streak::step(
+                &mut self.failed,
+                !r.converged,
+                scan,
+                secs,
+                r.rmse,
+                r.iterations,
+            );
+            if let Some(streak) = done {
+                self.report_streak(Problem::Registration, &streak);
             }
         }
         let dynamic = result
@@ -651,7 +876,7 @@ impl Recorder {
             });
             let cluster_layer = LineStrips2D::new(strips)
                 .with_colors(clusters.iter().map(|c| colours::label(c.label)))
-                .with_radii([0.03f32]);
+                .with_radii([ui(widths::CLUSTER)]);
 
             let previous = LineStrips2D::new(result.associations.iter().map(|a| {
                 shapes::ellipse(
@@ -663,14 +888,14 @@ impl Recorder {
                 )
             }))
             .with_colors([colours::PREVIOUS])
-            .with_radii([0.02f32]);
+            .with_radii([ui(widths::PREVIOUS)]);
 
             let associations = LineStrips2D::new(result.associations.iter().filter_map(|a| {
                 let current = clusters.get(a.current)?;
                 Some([xf.point_f32(a.previous_mean), xf.point_f32(current.mean)])
             }))
             .with_colors([colours::ASSOCIATION])
-            .with_radii([0.03f32]);
+            .with_radii([ui(widths::ASSOCIATION)]);
 
             let dynamic: Vec<&detector::Cluster> = clusters
                 .iter()
@@ -683,6 +908,7 @@ impl Recorder {
                     .map(|c| shapes::half_extent(c.cov, SIGMAS, &xf)),
             )
             .with_colors([colours::DYNAMIC])
+            .with_radii([ui(widths::DYNAMIC)])
             .with_labels(
                 dynamic
                     .iter()
@@ -693,7 +919,7 @@ impl Recorder {
                 clusters.iter().filter(|c| self.demoted(c)).collect();
             let occluded = Points2D::new(demoted.iter().map(|c| xf.point_f32(c.mean)))
                 .with_colors([colours::OCCLUDED])
-                .with_radii([0.35f32])
+                .with_radii([ui(widths::OCCLUDED)])
                 .with_labels(
                     demoted
                         .iter()
@@ -724,7 +950,7 @@ impl Recorder {
             .with_origins(tracks.iter().map(|(c, _)| xf.point_f32(c.mean)))
             .with_colors(tracks.iter().map(|(c, _)| track_colour(c)))
             .with_labels(tracks.iter().map(|(_, t)| format!("#{}", t.id)))
-            .with_radii([0.05f32]);
+            .with_radii([ui(widths::TRACK_ARROW)]);
             let covariance = LineStrips2D::new(tracks.iter().map(|(c, t)| {
                 let [dx, dy] = arrow(t);
                 let scale = TRACK_ARROW_S * TRACK_ARROW_S;
@@ -738,7 +964,7 @@ impl Recorder {
                 )
             }))
             .with_colors(tracks.iter().map(|(c, _)| track_colour(c)))
-            .with_radii([0.02f32]);
+            .with_radii([ui(widths::TRACK_ELLIPSE)]);
 
             let paths = [
                 space.clusters.clone(),
@@ -766,6 +992,7 @@ impl Recorder {
 
     /// Flushes everything and closes the stream (the file is complete afterwards).
     fn finish(mut self, time_name: &'static str) -> Result<Finished, VizError> {
+        self.report_open_streaks();
         self.send_series(time_name, true);
         let mut warnings = Vec::new();
         let live = matches!(self.live, LiveStatus::Spawned(_) | LiveStatus::Connected(_));
@@ -812,8 +1039,12 @@ struct RunLogger {
     /// `sensor_from_vehicle`.
     sensor_from_vehicle: Rigid,
     running: Counts,
+    running_deterministic: Counts,
+    moving_objects: u64,
     class_ids: Vec<u16>,
-    radii: Vec<f32>,
+    radii: Vec<Radius>,
+    /// Per beam of the current scan, its index among the logged returns (`None`: no return).
+    beam_return: Vec<Option<usize>>,
 }
 
 impl RunLogger {
@@ -826,8 +1057,11 @@ impl RunLogger {
             },
             sensor_from_vehicle: Rigid::new(-1.5, 0.0, 0.0),
             running: Counts::default(),
+            running_deterministic: Counts::default(),
+            moving_objects: 0,
             class_ids: Vec::new(),
             radii: Vec::new(),
+            beam_return: Vec::new(),
         }
     }
 
@@ -852,15 +1086,11 @@ impl RunLogger {
                 .iter()
                 .filter(|(class, _, _)| classes.contains(class))
                 .collect();
+            // No labels: the class shows by colour (the legend), and on hover.
             let strips =
                 LineStrips2D::new(chosen.iter().map(|(_, _, polygon)| shapes::closed(polygon)))
                     .with_class_ids(chosen.iter().map(|(class, _, _)| u16::from(class.id())))
-                    .with_labels(
-                        chosen
-                            .iter()
-                            .map(|(class, id, _)| format!("{} #{id}", class.name())),
-                    )
-                    .with_radii([0.05f32]);
+                    .with_radii([ui(widths::STATIC)]);
             self.recorder.log_static(path, &strips);
         }
         let scenario = &scene.scenario;
@@ -877,19 +1107,11 @@ impl RunLogger {
             route
         }))
         .with_colors([colours::ROUTE])
-        .with_radii([0.04f32])
-        .with_labels(scenario.agents.iter().enumerate().map(|(i, a)| {
-            if a.name.is_empty() {
-                format!("{} route {i}", a.class)
-            } else {
-                format!("{} route ({})", a.class, a.name)
-            }
-        }));
+        .with_radii([ui(widths::ROUTE)]);
         self.recorder.log_static(entities::AGENT_ROUTES, &agents);
         let ego_route = LineStrips2D::new([to_f32(&scenario.ego.route)])
             .with_colors([colours::ROUTE])
-            .with_radii([0.06f32])
-            .with_labels(["ego route"]);
+            .with_radii([ui(widths::EGO_ROUTE)]);
         self.recorder.log_static(entities::EGO_ROUTE, &ego_route);
 
         self.ego = EgoShape::of(scenario.ego.outline_shape());
@@ -900,7 +1122,7 @@ impl RunLogger {
             path,
             &LineStrips2D::new([outline])
                 .with_colors([colours::EGO])
-                .with_radii([0.05f32]),
+                .with_radii([ui(widths::EGO)]),
         );
     }
 
@@ -915,6 +1137,8 @@ impl RunLogger {
         r.in_world.clear();
         self.class_ids.clear();
         self.radii.clear();
+        self.beam_return.clear();
+        self.beam_return.resize(scan.ranges.len(), None);
         let (range_min, range_max) = (scan.range_min, scan.range_max);
         for (i, &range) in scan.ranges.iter().enumerate() {
             if !(range.is_finite() && range > 0.0)
@@ -933,38 +1157,38 @@ impl RunLogger {
             } else {
                 *world_from_sensor_first
             };
+            if let Some(slot) = self.beam_return.get_mut(i) {
+                *slot = Some(r.in_sensor.len());
+            }
             r.in_sensor
                 .push([point_in_sensor[0] as f32, point_in_sensor[1] as f32]);
             r.in_world.push(world_from_beam.point_f32(point_in_sensor));
             self.class_ids
                 .push(u16::from(beams.class_id.get(i).copied().unwrap_or(0)));
             let moving = beams.moving.get(i).copied().unwrap_or(false);
-            self.radii.push(if moving { 0.15 } else { 0.05 });
+            self.radii.push(ui(if moving {
+                widths::MOVING_RETURN
+            } else {
+                widths::RETURN
+            }));
         }
         let empty = r.in_sensor.is_empty();
         r.log_returns(Some(&self.class_ids), Some(&self.radii));
-        if empty {
-            r.text(
-                TextLogLevel::WARN,
-                format!("scan {}: no returns (empty scan)", scan.frame),
-            );
-        }
+        r.note_empty(empty);
     }
 
     /// Ground-truth boxes and velocities in both spaces.
     fn log_truth(&mut self, frame: &Frame) {
         let objects = &frame.truth.objects;
-        let labels: Vec<String> = objects
+        // Labels only on the moving objects within range (of the drawn field of view).
+        let label_range = f64::from(frame.scan.range_max).min(FOV_RADIUS);
+        let labelled: Vec<&sim::ObjectTruth> = objects
             .iter()
-            .map(|o| {
-                format!(
-                    "{} #{}{} {:.1} m/s",
-                    o.class.name(),
-                    o.instance_id,
-                    if o.moving { " moving" } else { "" },
-                    o.speed
-                )
-            })
+            .filter(|o| o.moving && o.pose_in_sensor.x.hypot(o.pose_in_sensor.y) <= label_range)
+            .collect();
+        let labels: Vec<String> = labelled
+            .iter()
+            .map(|o| format!("{} #{} {:.1} m/s", o.class.name(), o.instance_id, o.speed))
             .collect();
         let class_ids: Vec<u16> = objects.iter().map(|o| u16::from(o.class.id())).collect();
         let outline = |pose: &sim::Pose2, o: &sim::ObjectTruth| {
@@ -987,8 +1211,14 @@ impl RunLogger {
             };
             let boxes = LineStrips2D::new(objects.iter().map(|o| outline(&pose(o), o)))
                 .with_class_ids(class_ids.iter().copied())
-                .with_labels(labels.iter().cloned())
-                .with_radii([0.05f32]);
+                .with_radii([ui(widths::TRUTH)]);
+            let names = Points2D::new(labelled.iter().map(|o| {
+                let p = pose(o);
+                [p.x as f32, p.y as f32]
+            }))
+            .with_class_ids(labelled.iter().map(|o| u16::from(o.class.id())))
+            .with_labels(labels.iter().cloned())
+            .with_radii([ui(widths::TRUTH_LABEL_DOT)]);
             let arrows = Arrows2D::from_vectors(with_speed.iter().map(|o| {
                 let v = if world {
                     o.velocity_in_world
@@ -1002,16 +1232,20 @@ impl RunLogger {
                 [p.x as f32, p.y as f32]
             }))
             .with_class_ids(with_speed.iter().map(|o| u16::from(o.class.id())))
-            .with_radii([0.06f32]);
+            .with_radii([ui(widths::ARROW)]);
             let space = if world {
                 &self.recorder.world
             } else {
                 &self.recorder.sensor
             };
-            let (boxes_path, arrows_path) =
-                (space.truth_boxes.clone(), space.truth_velocity.clone());
+            let (boxes_path, arrows_path, labels_path) = (
+                space.truth_boxes.clone(),
+                space.truth_velocity.clone(),
+                space.truth_labels.clone(),
+            );
             self.recorder.log(boxes_path, &boxes);
             self.recorder.log(arrows_path, &arrows);
+            self.recorder.log(labels_path, &names);
         }
     }
 
@@ -1040,6 +1274,44 @@ impl RunLogger {
                 marks.push(("FN", colours::FALSE_NEGATIVE));
             }
         }
+        // The current scan's returns of each scored cluster, coloured by its outcome.
+        let mut returns: Vec<usize> = Vec::new();
+        let mut return_colours: Vec<[u8; 4]> = Vec::new();
+        for (cluster, outcome) in result.clusters.iter().zip(&score.outcomes_probabilistic) {
+            let colour = match outcome {
+                Outcome::TruePositive => colours::TRUE_POSITIVE,
+                Outcome::FalsePositive => colours::FALSE_POSITIVE,
+                Outcome::Missed => colours::FALSE_NEGATIVE,
+                Outcome::TrueNegative => colours::TRUE_NEGATIVE,
+                Outcome::Ignored => continue,
+            };
+            for point in cluster.points.iter().filter(|p| p.age == 0) {
+                let index = usize::try_from(point.beam)
+                    .ok()
+                    .and_then(|beam| self.beam_return.get(beam).copied().flatten());
+                if let Some(index) = index {
+                    returns.push(index);
+                    return_colours.push(colour);
+                }
+            }
+        }
+        for world in [false, true] {
+            let (path, points) = if world {
+                (
+                    self.recorder.world.outcome_returns.clone(),
+                    &self.recorder.in_world,
+                )
+            } else {
+                (
+                    self.recorder.sensor.outcome_returns.clone(),
+                    &self.recorder.in_sensor,
+                )
+            };
+            let layer = Points2D::new(returns.iter().filter_map(|i| points.get(*i).copied()))
+                .with_colors(return_colours.iter().copied())
+                .with_radii([ui(widths::OUTCOME_RETURN)]);
+            self.recorder.log(path, &layer);
+        }
         for world in [false, true] {
             let xf = if world {
                 *world_from_sensor
@@ -1049,7 +1321,7 @@ impl RunLogger {
             let points = Points2D::new(in_sensor.iter().map(|p| xf.point_f32(*p)))
                 .with_colors(marks.iter().map(|(_, c)| *c))
                 .with_labels(marks.iter().map(|(l, _)| *l))
-                .with_radii([0.45f32]);
+                .with_radii([ui(widths::OUTCOME)]);
             let path = if world {
                 self.recorder.world.outcomes.clone()
             } else {
@@ -1061,6 +1333,18 @@ impl RunLogger {
 }
 
 impl RunLogger {
+    /// Table I so far, as a Markdown document (logged at the current scan).
+    fn log_table(&mut self) {
+        let text = table_markdown(
+            self.recorder.scans,
+            self.moving_objects,
+            &self.running,
+            &self.running_deterministic,
+        );
+        self.recorder
+            .log(entities::TABLE, &TextDocument::from_markdown(text));
+    }
+
     fn frame(&mut self, message: &FrameMessage) {
         let FrameMessage {
             frame,
@@ -1084,8 +1368,9 @@ impl RunLogger {
             path,
             &LineStrips2D::new([outline])
                 .with_colors([colours::EGO])
-                .with_radii([0.05f32]),
+                .with_radii([ui(widths::EGO)]),
         );
+        self.recorder.log_follow(&world_from_sensor);
         self.recorder.log_trail(&world_from_sensor);
         self.recorder.log_fov(
             f64::from(frame.scan.angle_min),
@@ -1108,6 +1393,11 @@ impl RunLogger {
                 .push(series::ROTATION, scan, stamp, e.rotation);
         }
         self.running.add(&score.probabilistic);
+        self.running_deterministic.add(&score.deterministic);
+        self.moving_objects += u64::from(score.moving_objects);
+        if self.recorder.scans == 1 || self.recorder.scans.is_multiple_of(TABLE_EVERY) {
+            self.log_table();
+        }
         if let Some(tpr) = self.running.tpr() {
             self.recorder.push(series::TPR, scan, stamp, tpr);
         }
@@ -1134,6 +1424,38 @@ impl RunLogger {
         }
         self.recorder.send_series(SIM_TIME_TIMELINE, false);
     }
+}
+
+/// Table I so far: the confusion counts and rates of both schemes over the first `scans`.
+fn table_markdown(scans: u64, moving_objects: u64, p: &Counts, d: &Counts) -> String {
+    use std::fmt::Write as _;
+    let pct = |v: Option<f64>| v.map_or_else(|| "n/a".to_string(), |v| format!("{:.2}", v * 100.0));
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "**Table I so far**: {scans} scans, {moving_objects} moving object-frames\n"
+    );
+    let _ = writeln!(s, "| % | Probabilistic | Deterministic |");
+    let _ = writeln!(s, "|---|---:|---:|");
+    let rows = [
+        ("True positive (TPR)", p.tpr(), d.tpr()),
+        ("False positive (FPR, of static)", p.fpr(), d.fpr()),
+        ("False positive (FDR, of detected)", p.fdr(), d.fdr()),
+        ("False negative (FNR)", p.fnr(), d.fnr()),
+    ];
+    for (name, a, b) in rows {
+        let _ = writeln!(s, "| {name} | {} | {} |", pct(a), pct(b));
+    }
+    let _ = writeln!(
+        s,
+        "\n| counts | TP | FP | FN | TN |\n|---|---:|---:|---:|---:|\n| Probabilistic | {} | {} | {} | {} |\n| Deterministic | {} | {} | {} | {} |",
+        p.tp, p.fp, p.fn_, p.tn, d.tp, d.fp, d.fn_, d.tn
+    );
+    let _ = writeln!(
+        s,
+        "\nThe paper (P / D): TPR 90.02 / 85.2, FPR 26.81 / 28.73, FNR 9.98 / 14.80. The final table, with the AUCs, is in `summary.md`."
+    );
+    s
 }
 
 /// What the logging thread needs of the simulator, taken once at the start.
@@ -1190,6 +1512,9 @@ impl RerunObserver {
                         Message::Scene(scene) => logger.log_scene(&scene),
                         Message::Frame(frame) => logger.frame(&frame),
                     }
+                }
+                if logger.recorder.scans > 0 {
+                    logger.log_table();
                 }
                 logger.recorder.finish(SIM_TIME_TIMELINE)
             })
@@ -1282,8 +1607,15 @@ impl DetectRecorder {
         sinks: &Sinks,
         config: &DetectorConfig,
     ) -> Result<DetectRecorder, VizError> {
+        let mut recorder = Recorder::new(name, sinks, config)?;
+        recorder.log_static(
+            entities::TABLE,
+            &TextDocument::from_markdown(
+                "A recorded log has no ground truth: no Table I (`urbanscan run` has one).",
+            ),
+        );
         Ok(DetectRecorder {
-            recorder: Recorder::new(name, sinks, config)?,
+            recorder,
             world_from_sensor: Rigid::IDENTITY,
             first: None,
         })
@@ -1320,6 +1652,7 @@ impl DetectRecorder {
                 .compose(&Rigid::from(r.previous_from_current));
         }
         let world_from_sensor = self.world_from_sensor;
+        self.recorder.log_follow(&world_from_sensor);
         self.recorder.log_trail(&world_from_sensor);
         self.recorder.log_fov(
             scan.angle_min,
@@ -1338,12 +1671,7 @@ impl DetectRecorder {
         }
         let empty = r.in_sensor.is_empty();
         r.log_returns(None, None);
-        if empty {
-            r.text(
-                TextLogLevel::WARN,
-                format!("scan {index}: no returns (empty scan)"),
-            );
-        }
+        r.note_empty(empty);
         self.recorder.log_detector(result, &world_from_sensor);
         let scan_index = i64::try_from(index).unwrap_or(i64::MAX);
         self.recorder.detector_series(scan_index, secs, result);
@@ -1374,5 +1702,52 @@ impl FrameObserver for Tee<'_, '_> {
     ) {
         self.0.frame(frame, result, score, reg);
         self.1.frame(frame, result, score, reg);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Streak;
+
+    /// Feeds `failing` per scan from 0; returns the runs reported, as (first, last, count).
+    fn runs(failing: &[bool]) -> Vec<(i64, i64, u64)> {
+        let mut open = None;
+        let mut out = Vec::new();
+        for (scan, &f) in failing.iter().enumerate() {
+            let scan = scan as i64;
+            if let Some(s) = Streak::step(&mut open, f, scan, scan as f64 * 0.1, 0.1, 30) {
+                out.push((s.first, s.last, s.count));
+            }
+        }
+        if let Some(s) = open {
+            out.push((s.first, s.last, s.count));
+        }
+        out
+    }
+
+    #[test]
+    fn consecutive_failing_scans_are_one_run() {
+        assert_eq!(runs(&[false, false]), []);
+        assert_eq!(runs(&[true]), [(0, 0, 1)]);
+        assert_eq!(
+            runs(&[false, true, true, true, false, true, false]),
+            [(1, 3, 3), (5, 5, 1)]
+        );
+        assert_eq!(
+            runs(&[true, true, false, true, true]),
+            [(0, 1, 2), (3, 4, 2)]
+        );
+    }
+
+    #[test]
+    fn a_gap_in_the_scans_ends_a_run() {
+        let mut open = None;
+        assert!(Streak::step(&mut open, true, 10, 1.0, 0.2, 5).is_none());
+        assert!(Streak::step(&mut open, true, 11, 1.1, 0.4, 7).is_none());
+        let ended = Streak::step(&mut open, true, 20, 2.0, 0.1, 3).expect("the run ends");
+        assert_eq!((ended.first, ended.last, ended.count), (10, 11, 2));
+        assert_eq!(ended.max_iterations, 7);
+        assert!((ended.worst_rmse - 0.4).abs() < 1e-12);
+        assert_eq!(open.map(|s| s.first), Some(20));
     }
 }
