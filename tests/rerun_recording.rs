@@ -246,11 +246,13 @@ fn a_run_records_the_whole_loop_in_run_rrd() {
         expected.iter().any(|ids| !ids.is_empty()),
         "the run confirms tracks: {expected:?}"
     );
+    // The ids are shown on the tracks of dynamic clusters only (`tracks/labels`).
     let mut labels: BTreeMap<String, u64> = BTreeMap::new();
     for (scan, ids) in expected.iter().enumerate() {
-        for id in ids {
+        for (id, _) in ids.iter().filter(|(_, dynamic)| *dynamic) {
             *labels.entry(format!("#{id}")).or_default() += 1;
         }
+        let moving = ids.iter().filter(|(_, dynamic)| *dynamic).count() as u64;
         for space in ["world", "sensor"] {
             let per_scan = |entity: &str, component: &str| {
                 s[format!("/{space}/{entity}")]["per_scan"][scan.to_string()][component]
@@ -264,7 +266,12 @@ fn a_run_records_the_whole_loop_in_run_rrd() {
                 "/{space}/tracks/velocity, scan {scan}"
             );
             assert_eq!(per_scan("tracks/velocity", "Arrows2D:origins"), n);
-            assert_eq!(per_scan("tracks/velocity", "Arrows2D:labels"), n);
+            assert_eq!(per_scan("tracks/velocity", "Arrows2D:labels"), 0);
+            assert_eq!(
+                per_scan("tracks/labels", "Points2D:labels"),
+                moving,
+                "/{space}/tracks/labels, scan {scan}"
+            );
             assert_eq!(
                 per_scan("tracks/covariance", "LineStrips2D:strips"),
                 n,
@@ -273,13 +280,15 @@ fn a_run_records_the_whole_loop_in_run_rrd() {
         }
     }
     for space in ["world", "sensor"] {
-        let recorded: BTreeMap<String, u64> = s[format!("/{space}/tracks/velocity")]["labels"]
+        let recorded: BTreeMap<String, u64> = s[format!("/{space}/tracks/labels")]["labels"]
             .as_object()
-            .unwrap()
-            .iter()
-            .map(|(k, v)| (k.clone(), v.as_u64().unwrap()))
-            .collect();
-        assert_eq!(recorded, labels, "track ids of /{space}/tracks/velocity");
+            .map(|m| {
+                m.iter()
+                    .map(|(k, v)| (k.clone(), v.as_u64().unwrap()))
+                    .collect()
+            })
+            .unwrap_or_default();
+        assert_eq!(recorded, labels, "track ids of /{space}/tracks/labels");
     }
 }
 
@@ -426,12 +435,19 @@ fn the_recording_carries_the_default_blueprint_and_static_geometry_no_labels() {
                 .any(|x| x.ends_with(":labels") || x.starts_with("TextDocument")),
             "{path} carries labels: {c:?}"
         );
+        // Nor the class names of the annotation context, which rerun would show.
+        if path != "/sensor/fov" {
+            assert!(
+                c.iter().any(|x| x.ends_with(":show_labels")),
+                "{path} does not hide its class labels: {c:?}"
+            );
+        }
     }
     for (path, component) in [
         ("/world/truth/labels", "Points2D:labels"),
         ("/sensor/truth/labels", "Points2D:labels"),
         ("/sensor/detector/dynamic", "Boxes2D:labels"),
-        ("/sensor/tracks/velocity", "Arrows2D:labels"),
+        ("/sensor/tracks/labels", "Points2D:labels"),
         ("/sensor/score/outcomes", "Points2D:labels"),
     ] {
         assert!(
@@ -444,9 +460,10 @@ fn the_recording_carries_the_default_blueprint_and_static_geometry_no_labels() {
     assert!(has("/sensor/score/returns", "Points2D:positions"));
 }
 
-/// Per frame, the ids of the confirmed tracks of a run of `path` (the binary's defaults).
-fn confirmed_tracks(path: &Path, duration: f64) -> Vec<Vec<u64>> {
-    struct Tracks(Vec<Vec<u64>>);
+/// Per frame, the ids of the confirmed tracks of a run of `path` (the binary's defaults),
+/// each with whether its cluster is labelled dynamic.
+fn confirmed_tracks(path: &Path, duration: f64) -> Vec<Vec<(u64, bool)>> {
+    struct Tracks(Vec<Vec<(u64, bool)>>);
     impl urbanscan::run::FrameObserver for Tracks {
         fn frame(
             &mut self,
@@ -459,7 +476,11 @@ fn confirmed_tracks(path: &Path, duration: f64) -> Vec<Vec<u64>> {
                 result
                     .clusters
                     .iter()
-                    .filter_map(|c| c.track.filter(|t| t.confirmed).map(|t| t.id))
+                    .filter_map(|c| {
+                        c.track
+                            .filter(|t| t.confirmed)
+                            .map(|t| (t.id, c.label == detector::Label::Dynamic))
+                    })
                     .collect(),
             );
         }

@@ -56,10 +56,12 @@ pub const ASSOCIATIONS: &str = "detector/associations";
 pub const DYNAMIC: &str = "detector/dynamic";
 /// Clusters demoted to static by occlusion checking, relative to a space root.
 pub const OCCLUDED: &str = "detector/occluded";
-/// Confirmed tracks' velocities as 1 s arrows from their cluster's mean, labelled with
-/// the track id (`#id`), coloured moving / static, relative to a space root: one
-/// instance per confirmed track.
+/// Confirmed tracks' velocities as 1 s arrows from their cluster's mean, coloured moving /
+/// static, relative to a space root: one instance per confirmed track.
 pub const TRACK_VELOCITY: &str = "tracks/velocity";
+/// The ids (`#id`) of the confirmed tracks whose cluster is dynamic, as labelled points at
+/// the cluster's mean, relative to a space root (the static tracks' ids are not shown).
+pub const TRACK_LABELS: &str = "tracks/labels";
 /// Confirmed tracks' 2σ velocity-covariance ellipses (of the 1 s arrow's tip, centred
 /// on it), same order and colours as [`TRACK_VELOCITY`], relative to a space root.
 pub const TRACK_COVARIANCE: &str = "tracks/covariance";

@@ -114,6 +114,8 @@ mod widths {
     pub const OCCLUDED: f32 = 4.0;
     /// Track velocity arrows.
     pub const TRACK_ARROW: f32 = 1.5;
+    /// The dot a moving track's id hangs on.
+    pub const TRACK_LABEL_DOT: f32 = 1.0;
     /// Track velocity-covariance ellipses.
     pub const TRACK_ELLIPSE: f32 = 0.75;
     /// Scoring outcome markers (TP, FP at cluster means, FN at missed objects).
@@ -362,6 +364,7 @@ struct Space {
     occluded: EntityPath,
     track_velocity: EntityPath,
     track_covariance: EntityPath,
+    track_labels: EntityPath,
     outcomes: EntityPath,
     outcome_returns: EntityPath,
 }
@@ -383,6 +386,7 @@ impl Space {
             occluded: p(entities::OCCLUDED),
             track_velocity: p(entities::TRACK_VELOCITY),
             track_covariance: p(entities::TRACK_COVARIANCE),
+            track_labels: p(entities::TRACK_LABELS),
             outcomes: p(entities::OUTCOMES),
             outcome_returns: p(entities::OUTCOME_RETURNS),
         }
@@ -756,7 +760,9 @@ impl Recorder {
             };
             let mut archetype = Points2D::new(points.iter().copied());
             archetype = match class_ids {
-                Some(ids) => archetype.with_class_ids(ids.iter().copied()),
+                Some(ids) => archetype
+                    .with_class_ids(ids.iter().copied())
+                    .with_show_labels(false),
                 None => archetype.with_colors([[230u8, 230, 230, 255]]),
             };
             archetype = match radii {
@@ -949,8 +955,17 @@ impl Recorder {
             }))
             .with_origins(tracks.iter().map(|(c, _)| xf.point_f32(c.mean)))
             .with_colors(tracks.iter().map(|(c, _)| track_colour(c)))
-            .with_labels(tracks.iter().map(|(_, t)| format!("#{}", t.id)))
             .with_radii([ui(widths::TRACK_ARROW)]);
+            // Ids only on the tracks of dynamic clusters (detections): the static tracks'
+            // ids would cover the scene.
+            let moving: Vec<&(&detector::Cluster, detector::result::TrackState)> = tracks
+                .iter()
+                .filter(|(c, _)| c.label == Label::Dynamic)
+                .collect();
+            let track_labels = Points2D::new(moving.iter().map(|(c, _)| xf.point_f32(c.mean)))
+                .with_colors([colours::TRACK_MOVING])
+                .with_labels(moving.iter().map(|(_, t)| format!("#{}", t.id)))
+                .with_radii([ui(widths::TRACK_LABEL_DOT)]);
             let covariance = LineStrips2D::new(tracks.iter().map(|(c, t)| {
                 let [dx, dy] = arrow(t);
                 let scale = TRACK_ARROW_S * TRACK_ARROW_S;
@@ -974,6 +989,7 @@ impl Recorder {
                 space.occluded.clone(),
                 space.track_velocity.clone(),
                 space.track_covariance.clone(),
+                space.track_labels.clone(),
             ];
             let results = [
                 self.rec.log(paths[0].clone(), &cluster_layer),
@@ -983,6 +999,7 @@ impl Recorder {
                 self.rec.log(paths[4].clone(), &occluded),
                 self.rec.log(paths[5].clone(), &velocity),
                 self.rec.log(paths[6].clone(), &covariance),
+                self.rec.log(paths[7].clone(), &track_labels),
             ];
             for r in results {
                 self.note(r);
@@ -1090,6 +1107,7 @@ impl RunLogger {
             let strips =
                 LineStrips2D::new(chosen.iter().map(|(_, _, polygon)| shapes::closed(polygon)))
                     .with_class_ids(chosen.iter().map(|(class, _, _)| u16::from(class.id())))
+                    .with_show_labels(false)
                     .with_radii([ui(widths::STATIC)]);
             self.recorder.log_static(path, &strips);
         }
@@ -1107,10 +1125,12 @@ impl RunLogger {
             route
         }))
         .with_colors([colours::ROUTE])
+        .with_show_labels(false)
         .with_radii([ui(widths::ROUTE)]);
         self.recorder.log_static(entities::AGENT_ROUTES, &agents);
         let ego_route = LineStrips2D::new([to_f32(&scenario.ego.route)])
             .with_colors([colours::ROUTE])
+            .with_show_labels(false)
             .with_radii([ui(widths::EGO_ROUTE)]);
         self.recorder.log_static(entities::EGO_ROUTE, &ego_route);
 
@@ -1211,6 +1231,7 @@ impl RunLogger {
             };
             let boxes = LineStrips2D::new(objects.iter().map(|o| outline(&pose(o), o)))
                 .with_class_ids(class_ids.iter().copied())
+                .with_show_labels(false)
                 .with_radii([ui(widths::TRUTH)]);
             let names = Points2D::new(labelled.iter().map(|o| {
                 let p = pose(o);
@@ -1232,6 +1253,7 @@ impl RunLogger {
                 [p.x as f32, p.y as f32]
             }))
             .with_class_ids(with_speed.iter().map(|o| u16::from(o.class.id())))
+            .with_show_labels(false)
             .with_radii([ui(widths::ARROW)]);
             let space = if world {
                 &self.recorder.world
