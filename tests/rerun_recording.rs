@@ -383,6 +383,7 @@ fn the_recording_carries_the_default_blueprint_and_static_geometry_no_labels() {
         ("2D", "Sensor", "/sensor"),
         ("2D", "World (following the ego)", "/world/follow"),
         ("TimeSeries", "Rates and registration", "/"),
+        ("TimeSeries", "ICP iterations", "/"),
         ("TextDocument", "Table I so far", "/report/table_one"),
         ("TextDocument", "Legend", "/report/legend"),
         ("TextLog", "Log", "/log"),

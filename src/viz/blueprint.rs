@@ -11,7 +11,7 @@
 //! │ field of view)                       │                    │
 //! ├──────────────────────────┬───────────┼────────────────────┤
 //! │ Rates and registration   │ Table I   │ Legend │ Log       │
-//! │ (time series)            │ so far    │ (tabs, log behind) │
+//! │ ICP iterations           │ so far    │ (tabs, log behind) │
 //! └──────────────────────────┴───────────┴────────────────────┘
 //! ```
 //!
@@ -44,8 +44,10 @@ use super::{APPLICATION_ID, SCAN_TIMELINE, entities};
 pub const SENSOR_VIEW: &str = "Sensor";
 /// Name of the world view.
 pub const WORLD_VIEW: &str = "World (following the ego)";
-/// Name of the time series view.
+/// Name of the time series view of the rates, the registration error and failures.
 pub const SERIES_VIEW: &str = "Rates and registration";
+/// Name of the time series view of the ICP iterations (below the other).
+pub const ITERATIONS_VIEW: &str = "ICP iterations";
 /// Name of the Table I view.
 pub const TABLE_VIEW: &str = "Table I so far";
 /// Name of the legend view.
@@ -205,6 +207,8 @@ fn layout() -> Node {
         contents: vec![format!("/{}/**", entities::WORLD)],
         bounds: Some([-wx, wx, -wy, wy]),
     };
+    // Two plots in one panel: the series of the 0–1 scale (rates, error in metres, the
+    // failure markers at 1) would be flattened beside the ICP iterations (tens).
     let series = View {
         id: 3,
         class: "TimeSeries",
@@ -214,13 +218,27 @@ fn layout() -> Node {
             entities::RUNNING_TPR,
             entities::RUNNING_FPR,
             entities::REG_TRANSLATION,
-            entities::ICP_ITERATIONS,
             entities::REG_FAILED,
         ]
         .iter()
         .map(|p| root(p))
         .collect(),
         bounds: None,
+    };
+    let iterations = View {
+        id: 7,
+        class: "TimeSeries",
+        name: ITERATIONS_VIEW,
+        origin: "/".to_string(),
+        contents: vec![root(entities::ICP_ITERATIONS)],
+        bounds: None,
+    };
+    let plots = Node::Container {
+        id: 104,
+        kind: ContainerKind::Vertical,
+        children: vec![Node::View(series), Node::View(iterations)],
+        shares: vec![1.6, 1.0],
+        active: None,
     };
     let text = |id: u16, class: &'static str, name: &'static str, path: &str| View {
         id,
@@ -250,7 +268,7 @@ fn layout() -> Node {
     let bottom = Node::Container {
         id: 103,
         kind: ContainerKind::Horizontal,
-        children: vec![Node::View(series), Node::View(table), notes],
+        children: vec![plots, Node::View(table), notes],
         shares: vec![2.0, 1.3, 1.0],
         active: None,
     };
@@ -323,10 +341,11 @@ pub fn send_default(rec: &RecordingStream) -> RecordingStreamResult<()> {
 }
 
 /// The names of the views of the default blueprint, in layout order.
-pub const VIEW_NAMES: [&str; 6] = [
+pub const VIEW_NAMES: [&str; 7] = [
     SENSOR_VIEW,
     WORLD_VIEW,
     SERIES_VIEW,
+    ITERATIONS_VIEW,
     TABLE_VIEW,
     LEGEND_VIEW,
     LOG_VIEW,
