@@ -20,19 +20,19 @@
 #   SHOTS      space-separated NAME:SECONDS pairs: a recording of SECONDS of the default
 #              street, shot at its last scan (the viewer opens a file at its end)
 #   SIZE       window size WIDTHxHEIGHT (default 1600x1000)
-#   HOLD       seconds the viewer gets to load before each shot (default 45)
+#   HOLD       seconds the viewer gets to load before each shot (default 240)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 OUT=${OUT:-docs/images}
 CHROMIUM=${CHROMIUM:-chromium}
 SIZE=${SIZE:-1600x1000}
-# 24 s: the ego among the street's traffic; 60 s (scan 2249, the default street's end):
-# the whole series, with the scans whose registration failed marked.
-SHOTS=${SHOTS:-"rerun-overview:24 rerun-registration-failed:60"}
+# The whole default street (the viewer shows the newest scan it has loaded when the shot
+# is taken); its first 12 s, with the failed registrations of scans 341 and 374 marked.
+SHOTS=${SHOTS:-"rerun-overview:60 rerun-registration-failed:12"}
 WEB_PORT=${WEB_PORT:-19090}
 GRPC_PORT=${GRPC_PORT:-19876}
-HOLD=${HOLD:-45}
+HOLD=${HOLD:-240}
 HOLD_PORT=${HOLD_PORT:-19091}
 
 if [[ -z "${RERUN:-}" ]]; then
