@@ -11,14 +11,15 @@
 # SwiftShader, once the viewer has loaded it.
 #
 # Environment:
-#   RRD        a recording to shoot (one shot, `rerun.png`, at its last scan); without it,
+#   RRD        a recording to shoot (one shot, `rerun.png`); without it,
 #              the default street is recorded once per shot, for SHOTS' durations
 #   URBANSCAN  the binary that records (default: target/release/urbanscan, built if missing)
 #   RERUN      the rerun CLI (default: target/pyenv/bin/rerun, else `rerun` on PATH)
 #   CHROMIUM   the browser (default: chromium)
 #   OUT        where the PNGs go (default: docs/images)
 #   SHOTS      space-separated NAME:SECONDS pairs: a recording of SECONDS of the default
-#              street, shot at its last scan (the viewer opens a file at its end)
+#              street, shot at the newest scan the viewer has loaded after HOLD seconds
+#              (its last, when HOLD is long enough)
 #   SIZE       window size WIDTHxHEIGHT (default 1600x1000)
 #   HOLD       seconds the viewer gets to load before each shot (default 240)
 set -euo pipefail
