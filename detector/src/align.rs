@@ -372,8 +372,54 @@ pub fn align(
     centre: Pose2,
     config: &GlobalAlignmentConfig,
 ) -> Option<Alignment> {
+    align_candidates(grid, samples, centre, config, &Candidates::BEST)
+        .into_iter()
+        .next()
+}
+
+/// Which optima of the search [`align_candidates`] returns besides the best.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Candidates {
+    /// At most this many (at least 1: the best).
+    pub count: usize,
+    /// Each at least this far from every better one, in translation (metres) or in
+    /// rotation (radians): a distinct optimum, not a neighbour of the same peak.
+    pub separation: f64,
+    /// Rotation separation, radians.
+    pub rotation_separation: f64,
+    /// Each with a fine score of at least this fraction of the best's.
+    pub min_score: f64,
+}
+
+impl Candidates {
+    /// The best alone ([`align`]).
+    pub const BEST: Candidates = Candidates {
+        count: 1,
+        separation: f64::INFINITY,
+        rotation_separation: f64::INFINITY,
+        min_score: 1.0,
+    };
+}
+
+/// The most nodes the search pops after its first leaf while looking for further
+/// candidates (bounds the cost of a flat score landscape).
+const MAX_EXTRA_POPS: usize = 20_000;
+
+/// [`align`], continued past the optimum: the best pose and then, best first, up to
+/// `candidates.count − 1` further leaves of the branch and bound that lie at least the
+/// separation from every candidate before them and score at least `min_score` of the
+/// best. The search keeps expanding nodes best bound first, so each candidate is the
+/// optimum of the lattice outside the neighbourhoods of those before it (to the
+/// separation; exact). Empty without samples.
+pub fn align_candidates(
+    grid: &LikelihoodGrid,
+    samples: &[[f64; 2]],
+    centre: Pose2,
+    config: &GlobalAlignmentConfig,
+    candidates: &Candidates,
+) -> Vec<Alignment> {
     if samples.is_empty() || !centre.is_finite() {
-        return None;
+        return Vec::new();
     }
     let step = config.rotation_step;
     let rotation_steps = if step.is_finite() && step > 0.0 {
@@ -447,12 +493,43 @@ pub fn align(
             oy += top_block;
         }
     }
-    // Best first: the first leaf popped is the optimum.
-    let mut found = None;
+    // Best first: the first leaf popped is the optimum; later leaves come in the order of
+    // their scores.
+    let wanted = candidates.count.max(1);
+    let separation = candidates.separation / grid.resolution;
+    let rotation_separation = if step.is_finite() && step > 0.0 {
+        candidates.rotation_separation / step
+    } else {
+        f64::INFINITY
+    };
+    let mut found: Vec<Node> = Vec::new();
+    let mut extra_pops = 0usize;
     while let Some(current) = heap.pop() {
+        if let Some(best) = found.first() {
+            extra_pops += 1;
+            if f64::from(current.bound) < candidates.min_score * f64::from(best.bound)
+                || extra_pops > MAX_EXTRA_POPS
+            {
+                break;
+            }
+        }
         if current.level == 0 {
-            found = Some(current);
-            break;
+            let distinct = found.iter().all(|other| {
+                let (dx, dy) = (
+                    (current.ox - other.ox) as f64,
+                    (current.oy - other.oy) as f64,
+                );
+                dx.hypot(dy) >= separation
+                    || (current.rotation as f64 - other.rotation as f64).abs()
+                        >= rotation_separation
+            });
+            if distinct {
+                found.push(current);
+                if found.len() >= wanted {
+                    break;
+                }
+            }
+            continue;
         }
         let child_level = current.level - 1;
         let (Some(&block), Some(&child)) =
@@ -470,15 +547,19 @@ pub fn align(
             oy += child;
         }
     }
-    let best = found?;
-    let delta = rotations.get(best.rotation).copied().unwrap_or(0.0);
-    Some(Alignment {
-        previous_from_current: Pose2::new(
-            centre.x + best.ox as f64 * grid.resolution,
-            centre.y + best.oy as f64 * grid.resolution,
-            wrap_angle(centre.theta + delta),
-        ),
-        score: best.bound,
-        points: samples.len(),
-    })
+    found
+        .iter()
+        .map(|node| {
+            let delta = rotations.get(node.rotation).copied().unwrap_or(0.0);
+            Alignment {
+                previous_from_current: Pose2::new(
+                    centre.x + node.ox as f64 * grid.resolution,
+                    centre.y + node.oy as f64 * grid.resolution,
+                    wrap_angle(centre.theta + delta),
+                ),
+                score: node.bound,
+                points: samples.len(),
+            }
+        })
+        .collect()
 }

@@ -115,6 +115,10 @@ impl DetectorConfig {
                     max_points: 100,
                     normal_space_sampling: false,
                     refine_gate: 0.5,
+                    candidates: 1,
+                    candidate_separation: 0.3,
+                    candidate_rotation_separation: 5f64.to_radians(),
+                    candidate_min_score: 0.7,
                 },
                 failure: FailureConfig {
                     enabled: false,
@@ -592,6 +596,22 @@ pub struct GlobalAlignmentConfig {
     pub normal_space_sampling: bool,
     /// The outlier gate of the ICP refinement starts here, metres (the alignment's error).
     pub refine_gate: f64,
+    /// At the pipeline's start-up (no prior and no motion registered before), refine this
+    /// many distinct optima of the search ([`crate::align::align_candidates`]) and keep the
+    /// one the most objects support ([`crate::register`]); 1: the best-scoring optimum
+    /// alone. Default 4: on the speed sweep's street the best-scoring optimum is often the
+    /// motion relative to the cars ahead in the second lane (their backs outscore the few
+    /// poles and building ends), which the constant-velocity prior then held for up to 5 s.
+    /// Not used for registrations without a prior after start-up: pair by pair, on the
+    /// ACES log, object support chose worse than the correlative score (86.6 % of pairs
+    /// within 10 cm / 2° instead of 90.9 %).
+    pub candidates: usize,
+    /// Candidates lie at least this far apart in translation, metres...
+    pub candidate_separation: f64,
+    /// ...or in rotation, radians.
+    pub candidate_rotation_separation: f64,
+    /// A candidate scores at least this fraction of the best's correlative score.
+    pub candidate_min_score: f64,
 }
 
 impl Default for GlobalAlignmentConfig {
@@ -608,6 +628,10 @@ impl Default for GlobalAlignmentConfig {
             max_points: 100,
             normal_space_sampling: false,
             refine_gate: 0.5,
+            candidates: 4,
+            candidate_separation: 0.3,
+            candidate_rotation_separation: 5f64.to_radians(),
+            candidate_min_score: 0.7,
         }
     }
 }
@@ -1281,6 +1305,17 @@ impl DetectorConfig {
                 })
             }
         }
+        fn unit_interval(field: &'static str, value: f64) -> Result<(), ConfigError> {
+            if (0.0..=1.0).contains(&value) {
+                Ok(())
+            } else {
+                Err(ConfigError::Invalid {
+                    field,
+                    value: value.to_string(),
+                    reason: "must be between 0 and 1",
+                })
+            }
+        }
         fn at_least_one(field: &'static str, value: usize) -> Result<(), ConfigError> {
             if value >= 1 {
                 Ok(())
@@ -1394,6 +1429,22 @@ impl DetectorConfig {
         positive(
             "registration.global_alignment.refine_gate",
             global.refine_gate,
+        )?;
+        at_least_one(
+            "registration.global_alignment.candidates",
+            global.candidates,
+        )?;
+        non_negative(
+            "registration.global_alignment.candidate_separation",
+            global.candidate_separation,
+        )?;
+        non_negative(
+            "registration.global_alignment.candidate_rotation_separation",
+            global.candidate_rotation_separation,
+        )?;
+        unit_interval(
+            "registration.global_alignment.candidate_min_score",
+            global.candidate_min_score,
         )?;
         let failure = &registration.failure;
         non_negative(

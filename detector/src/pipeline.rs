@@ -34,7 +34,7 @@ use crate::gate;
 use crate::gaussian::{Gaussian2, mixture_moments, return_covariance};
 use crate::integrate::{BufferedScan, MergedPoints, ScanBuffer, WindowClusters, structure_size};
 use crate::occlude::pair_occlusion_probabilities;
-use crate::register::{ReferenceScan, register_with_hold_voting};
+use crate::register::{ReferenceScan, Sequence, register_with_hold_voting};
 use crate::result::{Association, Cluster, Label, Registration, TrackState};
 use crate::scan::{Pose2, ScanReturn};
 use crate::segment::{Breakpoint, adaptive_clusters, euclidean_clusters};
@@ -266,8 +266,11 @@ impl Detector {
                     initial,
                     spread,
                     hold,
-                    self.prior_disagreement[0].hypot(self.prior_disagreement[1])
-                        <= config.registration.consensus.fine_prior_max_disagreement,
+                    Sequence {
+                        prior_votes: self.prior_disagreement[0].hypot(self.prior_disagreement[1])
+                            <= config.registration.consensus.fine_prior_max_disagreement,
+                        start_up: hold.is_none(),
+                    },
                     &config.registration,
                 );
                 if let Some((_, disagreement)) = voted {

@@ -50,7 +50,15 @@
 //!   motion along the facade.
 //! * **Global alignment and failure detection**: without a prior (an infinite
 //!   `prior_spread`) the motion is first searched by multi-resolution correlative matching
-//!   ([`crate::align`]) and refined by ICP. With a prior, the ICP result is checked
+//!   ([`crate::align`]) and refined by ICP. At the pipeline's start-up (nothing registered
+//!   before, so no motion to hold), the search's few best distinct optima
+//!   ([`crate::align::align_candidates`]) are each refined and the one the most objects
+//!   support is kept: the search's optimum unless fewer than `min_objects` objects support
+//!   it along some direction, in which case the candidate whose least-supported direction
+//!   has the most supporting objects (at least `min_objects`), then the most in all, then
+//!   the best correlative score. Points alone would favour the many returns of a platoon
+//!   ahead over the few poles and building ends, and the constant-velocity prior then
+//!   holds that motion for seconds. With a prior, the ICP result is checked
 //!   (convergence, inlier fraction, RMSE, plausible motion, jump against the prior's expected
 //!   error); a suspicious one is compared, by the correlative score, with global alignments
 //!   around the prior and around no motion, and the better kept. A registration still
@@ -66,7 +74,9 @@ use std::cell::OnceCell;
 
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
-use crate::align::{LikelihoodGrid, align, sample_points, sample_points_by_normal};
+use crate::align::{
+    Candidates, LikelihoodGrid, align, align_candidates, sample_points, sample_points_by_normal,
+};
 use crate::config::{CoarseSearchConfig, GlobalAlignmentConfig, IcpMethod, RegistrationConfig};
 use crate::consensus;
 use crate::result::Registration;
@@ -295,25 +305,44 @@ pub fn register_with_hold(
         initial,
         prior_spread,
         hold,
-        true,
+        Sequence {
+            prior_votes: true,
+            start_up: false,
+        },
         config,
     )
     .map(|(registration, _)| registration)
 }
 
-/// [`register_with_hold`]; with `prior_votes`, a trusted prior also votes in the fine
-/// consensus ([`crate::config::ConsensusConfig::fine_prior_weight`]). Also returns the fine
-/// vote's correction without the prior minus the one with it (metres; zero when they agree
-/// or the prior does not vote).
+/// What the pipeline knows of the sequence a registration belongs to.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Sequence {
+    /// A trusted prior also votes in the fine consensus
+    /// ([`crate::config::ConsensusConfig::fine_prior_weight`]).
+    pub prior_votes: bool,
+    /// The first registration of the sequence (nothing registered before, so no motion to
+    /// hold): without a prior, the global alignment's candidates
+    /// ([`crate::config::GlobalAlignmentConfig::candidates`]) are weighed by their object
+    /// support.
+    pub start_up: bool,
+}
+
+/// [`register_with_hold`] within a sequence ([`Sequence`]). Also returns the fine vote's
+/// correction without the prior minus the one with it (metres; zero when they agree or the
+/// prior does not vote).
 pub(crate) fn register_with_hold_voting(
     reference: &ReferenceScan,
     current: &[[f64; 2]],
     initial: Pose2,
     prior_spread: f64,
     hold: Option<Pose2>,
-    prior_votes: bool,
+    sequence: Sequence,
     config: &RegistrationConfig,
 ) -> Option<(Registration, [f64; 2])> {
+    let Sequence {
+        prior_votes,
+        start_up,
+    } = sequence;
     let vote_prior = (prior_votes
         && config.consensus.fine_prior_weight > 0.0
         && prior_spread.is_finite()
@@ -419,8 +448,76 @@ pub(crate) fn register_with_hold_voting(
             grid.score(samples(), &solved.registration.previous_from_current)
         })
     };
+    // Without a prior: the search's optimum refined by ICP; at start-up (no motion to
+    // hold), its few best distinct optima, each refined, and the one the most objects
+    // support kept.
+    let acquire_best = |centre: Pose2| -> Option<Solved> {
+        let grid = reference.grid()?;
+        let found = align_candidates(
+            grid,
+            samples(),
+            centre,
+            global,
+            &Candidates {
+                count: if start_up && prior.is_none() {
+                    global.candidates.max(1)
+                } else {
+                    1
+                },
+                separation: global.candidate_separation,
+                rotation_separation: global.candidate_rotation_separation,
+                min_score: global.candidate_min_score,
+            },
+        );
+        // The search's optimum stands unless fewer than `min_objects` objects support it
+        // along some direction; then the candidate the most objects support along its
+        // least-supported direction (at least `min_objects`), then in all, then by the
+        // refined correlative score, replaces it.
+        let mut optimum: Option<Solved> = None;
+        let mut replacement: Option<(Solved, (u32, u32, u32))> = None;
+        for alignment in found {
+            let mut solved = icp(
+                reference,
+                &current,
+                alignment.previous_from_current,
+                refine_gate,
+                prior_spread,
+                vote_prior,
+                config,
+            );
+            solved.registration.global_alignment = true;
+            let (weakest, objects) = solved
+                .support
+                .map_or((0.0, 0.0), |m| (consensus::eigen(m)[1].0, m[0] + m[2]));
+            let supported = weakest >= config.consensus.min_objects;
+            if optimum.is_none() {
+                // A supported optimum needs no rival (one ICP, as without candidates).
+                if supported {
+                    return Some(solved);
+                }
+                optimum = Some(solved);
+                continue;
+            }
+            if !supported {
+                continue;
+            }
+            let key = (
+                weakest.round() as u32,
+                objects.round() as u32,
+                grid.score(samples(), &solved.registration.previous_from_current),
+            );
+            if replacement.as_ref().is_none_or(|(_, best)| key > *best) {
+                replacement = Some((solved, key));
+            }
+        }
+        replacement.map(|(solved, _)| solved).or(optimum)
+    };
     let no_prior = !prior_spread.is_finite();
-    let mut best = if no_prior { acquire(estimate) } else { None };
+    let mut best = if no_prior {
+        acquire_best(estimate)
+    } else {
+        None
+    };
     let mut best = match best.take() {
         Some(solved) => solved,
         None => icp(

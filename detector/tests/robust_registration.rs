@@ -4,7 +4,9 @@
 mod common;
 
 use common::synthetic::{Segment, cast_scan, room_points, street, street_with_buildings};
-use detector::align::{LikelihoodGrid, align, sample_points, sample_points_by_normal};
+use detector::align::{
+    Candidates, LikelihoodGrid, align, align_candidates, sample_points, sample_points_by_normal,
+};
 use detector::config::{GlobalAlignmentConfig, InitialGuess, RegistrationConfig};
 use detector::register::{ReferenceScan, register_with_prior};
 use detector::scan::{Pose2, wrap_angle};
@@ -125,6 +127,124 @@ fn branch_and_bound_finds_the_exhaustive_searchs_optimum() {
         assert!(translation_error(&estimate, &truth) < 0.15, "{found:?}");
         assert!(wrap_angle(estimate.theta - truth.theta).abs() < 1.6f64.to_radians());
     }
+}
+
+#[test]
+fn each_further_candidate_is_the_lattices_optimum_away_from_those_before_it() {
+    let config = GlobalAlignmentConfig {
+        rotation_range: 12f64.to_radians(),
+        rotation_step: 1.5f64.to_radians(),
+        translation_range: 1.0,
+        ..GlobalAlignmentConfig::default()
+    };
+    let candidates = Candidates {
+        count: 4,
+        separation: 0.3,
+        rotation_separation: 5f64.to_radians(),
+        min_score: 0.0,
+    };
+    let reference_points = room_points(0.05);
+    let linked = vec![false; reference_points.len()];
+    let grid = LikelihoodGrid::new(&reference_points, &linked, &config).unwrap();
+    let truth = Pose2::new(0.4, -0.3, 0.05);
+    let samples = sample_points(&moved(&reference_points, truth), &config);
+    let found = align_candidates(&grid, &samples, Pose2::IDENTITY, &config, &candidates);
+    assert_eq!(found.len(), 4, "{found:?}");
+    // The first is the search's optimum.
+    assert_eq!(
+        found.first().copied(),
+        align(&grid, &samples, Pose2::IDENTITY, &config)
+    );
+    // Every pose of the lattice (cells of 0.1 m, rotation steps of 1.5°), as indices.
+    let lattice: Vec<(i32, i32, i32)> = (-8..=8)
+        .flat_map(|r| (-10..=10).flat_map(move |iy| (-10..=10).map(move |ix| (ix, iy, r))))
+        .collect();
+    let pose = |(ix, iy, r): (i32, i32, i32)| {
+        Pose2::new(
+            f64::from(ix) * 0.1,
+            f64::from(iy) * 0.1,
+            f64::from(r) * config.rotation_step,
+        )
+    };
+    let index = |p: &Pose2| {
+        (
+            (p.x / 0.1).round() as i32,
+            (p.y / 0.1).round() as i32,
+            (p.theta / config.rotation_step).round() as i32,
+        )
+    };
+    // Apart: 3 cells (0.3 m) in translation, or 4 steps (6° ≥ 5°) in rotation.
+    let apart = |a: (i32, i32, i32), b: (i32, i32, i32)| {
+        f64::from(a.0 - b.0).hypot(f64::from(a.1 - b.1)) >= 3.0 || (a.2 - b.2).abs() >= 4
+    };
+    for (k, candidate) in found.iter().enumerate() {
+        let before: Vec<_> = found[..k]
+            .iter()
+            .map(|c| index(&c.previous_from_current))
+            .collect();
+        let mine = index(&candidate.previous_from_current);
+        assert!(before.iter().all(|&b| apart(mine, b)), "{k}: {found:?}");
+        let best = lattice
+            .iter()
+            .filter(|&&p| before.iter().all(|&b| apart(p, b)))
+            .map(|&p| grid.score(&samples, &pose(p)))
+            .max()
+            .unwrap();
+        assert_eq!(candidate.score, best, "{k}: {found:?}");
+        assert_eq!(grid.score(&samples, &candidate.previous_from_current), best);
+    }
+    // Scores fall, and a floor on the score cuts the list.
+    assert!(found.windows(2).all(|w| w[0].score >= w[1].score));
+    let floor = Candidates {
+        min_score: 1.0,
+        ..candidates
+    };
+    let top = align_candidates(&grid, &samples, Pose2::IDENTITY, &config, &floor);
+    assert!(top.iter().all(|c| c.score == found[0].score), "{top:?}");
+}
+
+/// Two scans of a street with two square posts along each kerb and a car ahead in the next
+/// lane that moves with the ego between the two scans (so it stands still in the sensor
+/// frame). The ego moves 1.0 m forward (67.5 km/h at 18.75 Hz).
+fn street_with_a_car_ahead_pacing_the_ego() -> (Scan, Scan, Pose2) {
+    let truth = Pose2::new(1.0, 0.0, 0.0);
+    let mut statics = street(7.0, -200.0, 200.0);
+    for x in [3.0, 9.0] {
+        statics.extend(common::synthetic::box_segments([x, -6.2], [0.7, 0.7]));
+    }
+    let scene = |ego_x: f64, stamp: f64| {
+        let mut world = statics.clone();
+        world.extend(common::synthetic::box_segments(
+            [ego_x + 4.0, 1.2],
+            [5.0, 2.2],
+        ));
+        cast_scan(Pose2::new(ego_x, -1.75, 0.0), &world, 361, 80.0, stamp)
+    };
+    (scene(0.0, 0.0), scene(truth.x, 1.0 / 18.75), truth)
+}
+
+#[test]
+fn at_start_up_the_motion_most_objects_support_beats_a_car_ahead_with_more_returns() {
+    let (first, second, truth) = street_with_a_car_ahead_pacing_the_ego();
+    let estimate = |candidates: usize| {
+        let mut config = DetectorConfig::default();
+        config.registration.global_alignment.candidates = candidates;
+        let mut detector = Detector::new(config);
+        detector.process(&first);
+        let registration = detector.process(&second).registration.unwrap();
+        assert!(registration.global_alignment, "{registration:?}");
+        registration.previous_from_current
+    };
+    // The best correlative score alone follows the car (no motion relative to the
+    // sensor) ...
+    let by_points = estimate(1);
+    assert!(by_points.x.abs() < 0.1, "{by_points:?}");
+    // ... the best supported of four candidates is the ego's motion.
+    let by_objects = estimate(4);
+    assert!(
+        translation_error(&by_objects, &truth) < 0.02,
+        "{by_objects:?}"
+    );
 }
 
 #[test]
