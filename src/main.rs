@@ -1321,7 +1321,7 @@ fn detect_cmd(
             Prior::Odometry => InitialGuess::Odometry,
         };
     }
-    let mut reader = detector::io::open_recording(input, topic)?.peekable();
+    let mut reader = urbanscan_io::open_recording(input, topic)?.peekable();
     if reader.peek().is_none() {
         bail!("no scans in {}", input.display());
     }
@@ -1329,7 +1329,7 @@ fn detect_cmd(
     let path = staging.path("detections.jsonl");
     let file = std::fs::File::create(&path)
         .with_context(|| format!("cannot create {}", path.display()))?;
-    let mut writer = detector::io::detections::DetectionsWriter::new(std::io::BufWriter::new(file));
+    let mut writer = urbanscan_io::detections::DetectionsWriter::new(std::io::BufWriter::new(file));
     let mut det = detector::Detector::new(cfg.clone());
     let rrd = match (&viz.save, viz.rerun) {
         (Some(file), _) => Some((file.clone(), file.clone())),

@@ -269,7 +269,7 @@ fn the_detector_reads_the_mcap_scans_and_names_missing_topics() {
     let options = one_city_bag(&out);
     build(&options);
     let path = out.join(dataset::mcap_name(0));
-    let scans: Vec<detector::io::RecordedScan> = detector::io::open_recording(&path, None)
+    let scans: Vec<urbanscan_io::RecordedScan> = urbanscan_io::open_recording(&path, None)
         .unwrap()
         .collect::<Result<_, _>>()
         .unwrap();
@@ -311,7 +311,7 @@ fn the_detector_reads_the_mcap_scans_and_names_missing_topics() {
         "no Parquet asked for"
     );
 
-    let e = detector::io::open_mcap(&path, "/points")
+    let e = urbanscan_io::open_mcap(&path, "/points")
         .err()
         .expect("no such topic")
         .to_string();
@@ -324,7 +324,7 @@ fn the_detector_reads_the_mcap_scans_and_names_missing_topics() {
     ] {
         assert!(e.contains(t), "{e}");
     }
-    let e = detector::io::open_mcap(&path, "/tf")
+    let e = urbanscan_io::open_mcap(&path, "/tf")
         .unwrap()
         .next()
         .unwrap()
@@ -749,7 +749,7 @@ fn detect_refuses_a_scan_of_a_million_beams() {
 /// no output directory.
 #[test]
 fn detect_refuses_a_bag_with_a_bad_chunk_crc() {
-    use detector::io::ros2::{LASER_SCAN_TYPE, LaserScanMsg, Time, laser_scan_schema};
+    use urbanscan_io::ros2::{LASER_SCAN_TYPE, LaserScanMsg, Time, laser_scan_schema};
     let d = scratch("detect_bad_crc");
     let msg = |i: u32| LaserScanMsg {
         stamp: Time {
@@ -833,8 +833,8 @@ fn bags_written_by_mcap_ros2_are_read_back_exactly() {
         .unwrap();
         let topic = written["topic"].as_str().unwrap();
         let expected = written["scans"].as_array().unwrap();
-        let scans: Vec<detector::io::RecordedScan> =
-            detector::io::open_recording(&bag, Some(topic))
+        let scans: Vec<urbanscan_io::RecordedScan> =
+            urbanscan_io::open_recording(&bag, Some(topic))
                 .unwrap()
                 .collect::<Result<_, _>>()
                 .unwrap();
@@ -887,7 +887,7 @@ fn bags_written_by_mcap_ros2_are_read_back_exactly() {
                 (o, w) => panic!("{compression} scan {i}: odometry {o:?} vs {w:?}"),
             }
         }
-        let e = detector::io::open_recording(&bag, None)
+        let e = urbanscan_io::open_recording(&bag, None)
             .err()
             .expect("the bag has no /scan")
             .to_string();

@@ -17,7 +17,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let path = std::env::args().nth(1).unwrap_or_else(|| {
         concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/intel.jsonl.gz").to_owned()
     });
-    let scans = detector::io::read_all(&path)?;
+    let scans = urbanscan_io::read_all(&path)?;
     println!("{path}: {} scans", scans.len());
     println!(
         "| ICP | initial guess | coarse search | pairs within 10 cm & 2° | median err (cm, °) | mean iterations | converged | ms/pair |"

@@ -28,7 +28,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     println!("|---|---|---|---|---|---|---|---|---|");
     for path in &paths {
-        let scans = detector::io::read_all(path)?;
+        let scans = urbanscan_io::read_all(path)?;
         let name = std::path::Path::new(path)
             .file_name()
             .and_then(|n| n.to_str())

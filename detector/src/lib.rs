@@ -7,8 +7,9 @@
 //! multiple-scan integration and probabilistic occlusion checking (eq. 4–6), with the
 //! deterministic baseline the paper compares against.
 //!
-//! The crate knows nothing of the simulator: feed it [`Scan`]s from any source (the
-//! [`io`] readers cover CARMEN logs and JSON lines) and call [`Detector::process`].
+//! The crate knows nothing of the simulator or of file formats: feed it [`Scan`]s from any
+//! source (the `urbanscan-io` crate reads them from CARMEN logs, JSON lines and MCAP
+//! recordings) and call [`Detector::process`].
 //!
 //! One module per stage, in pipeline order ([`pipeline`] composes them):
 //!
@@ -58,7 +59,6 @@ pub mod freespace;
 pub mod gate;
 pub mod gaussian;
 pub mod integrate;
-pub mod io;
 pub mod occlude;
 pub mod pipeline;
 pub mod register;

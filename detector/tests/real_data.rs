@@ -9,7 +9,7 @@ use detector::config::{IcpMethod, InitialGuess, RegistrationConfig};
 
 fn scores(log: &str, config: &RegistrationConfig) -> PairScores {
     let path = format!("{}/tests/data/{log}", env!("CARGO_MANIFEST_DIR"));
-    let scans = detector::io::read_all(&path).unwrap();
+    let scans = urbanscan_io::read_all(&path).unwrap();
     score_pairs(&scans, config, 0.10, 2f64.to_radians())
 }
 

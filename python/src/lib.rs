@@ -767,13 +767,13 @@ fn describe_array(a: &Bound<'_, PyAny>) -> String {
 fn ranges_from_py(a: &Bound<'_, PyAny>) -> PyResult<Vec<f32>> {
     if let Ok(u) = a.cast::<PyUntypedArray>()
         && u.ndim() == 1
-        && u.len() > detector::io::MAX_BEAMS
+        && u.len() > urbanscan_io::MAX_BEAMS
     {
         // Refused before the copy (the scan check below says the same of smaller arrays).
         return Err(PyValueError::new_err(format!(
             "field `ranges`: {} beams, more than the limit of {} per scan",
             u.len(),
-            detector::io::MAX_BEAMS
+            urbanscan_io::MAX_BEAMS
         )));
     }
     let array = a
@@ -1011,7 +1011,7 @@ impl Detector {
             ranges,
             odometry,
         };
-        detector::io::check_ros_scan(&scan).map_err(PyValueError::new_err)?;
+        urbanscan_io::check_ros_scan(&scan).map_err(PyValueError::new_err)?;
         let inner = detector_mut(&mut self.inner);
         let result = py.detach(|| inner.process(&scan));
         result_to_py(py, &result)

@@ -15,10 +15,10 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
-use detector::io::ros2::{LASER_SCAN_TYPE, Time, laser_scan_schema};
 use mcap::records::MessageHeader;
 use mcap::{WriteOptions, Writer};
 use sim::{Frame, Pose2};
+use urbanscan_io::ros2::{LASER_SCAN_TYPE, Time, laser_scan_schema};
 
 use super::OutputError;
 use super::ros2::{

@@ -1,14 +1,14 @@
-//! ROS 2 messages of urbanscan's MCAP files, in CDR ([`detector::io::cdr`]), with their
-//! `ros2msg` schemas: `sensor_msgs/msg/LaserScan` (from [`detector::io::ros2`]),
+//! ROS 2 messages of urbanscan's MCAP files, in CDR ([`urbanscan_io::cdr`]), with their
+//! `ros2msg` schemas: `sensor_msgs/msg/LaserScan` (from [`urbanscan_io::ros2`]),
 //! `tf2_msgs/msg/TFMessage`, and urbanscan's own ground truth,
 //! `urbanscan_msgs/msg/ObjectArray` (documented in `docs/datasets.md`).
 
-use detector::io::cdr::CdrWriter;
-use detector::io::ros2::{HEADER_DEFINITIONS, LaserScanMsg, Time, write_header};
 use sim::{ObjectTruth, Pose2};
+use urbanscan_io::cdr::CdrWriter;
+use urbanscan_io::ros2::{HEADER_DEFINITIONS, LaserScanMsg, Time, write_header};
 
 /// The ROS 2 type name of a transform list (the detector's reader takes the same).
-pub use detector::io::tf::TF_TYPE;
+pub use urbanscan_io::tf::TF_TYPE;
 /// The ROS 2 type name of urbanscan's ground-truth object list.
 pub const OBJECTS_TYPE: &str = "urbanscan_msgs/msg/ObjectArray";
 
@@ -164,7 +164,7 @@ pub fn laser_scan(scan: &sim::LaserScan, frame_id: &str) -> LaserScanMsg {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use detector::io::cdr::CdrReader;
+    use urbanscan_io::cdr::CdrReader;
 
     #[test]
     fn tf_message_layout() {

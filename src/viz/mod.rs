@@ -1654,7 +1654,7 @@ impl DetectRecorder {
     pub fn log_scan(
         &mut self,
         index: u64,
-        recorded: &detector::io::RecordedScan,
+        recorded: &urbanscan_io::RecordedScan,
         result: &FrameResult,
     ) {
         let scan = &recorded.scan;

@@ -2,9 +2,9 @@
 //! real-data test and the `intel_registration` example).
 
 use detector::config::{InitialGuess, RegistrationConfig};
-use detector::io::RecordedScan;
 use detector::register::{ReferenceScan, register, register_with_prior};
 use detector::scan::{Pose2, wrap_angle};
+use urbanscan_io::RecordedScan;
 
 /// Outcome of registering every consecutive pair of a recording.
 #[derive(Clone, Debug, Default)]

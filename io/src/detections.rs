@@ -27,7 +27,7 @@ use std::io::Write;
 
 use serde::Serialize;
 
-use crate::result::{FrameResult, Label, TrackState};
+use detector::result::{FrameResult, Label, TrackState};
 
 /// One line of `detections.jsonl`.
 #[derive(Clone, Debug, PartialEq, Serialize)]

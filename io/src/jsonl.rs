@@ -10,7 +10,7 @@
 use serde::Deserialize;
 
 use super::{ROS_FIELDS, RecordedScan, check_scan};
-use crate::scan::{Pose2, Scan};
+use detector::scan::{Pose2, Scan};
 
 #[derive(Deserialize)]
 struct JsonScan {

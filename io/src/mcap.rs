@@ -26,7 +26,7 @@ use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader, SummaryRead
 use super::ros2::{LASER_SCAN_TYPE, LaserScanMsg};
 use super::tf::{TF_TYPE, TfTree, decode_tf};
 use super::{ROS_FIELDS, ReadError, RecordedScan, check_scan};
-use crate::scan::Scan;
+use detector::scan::Scan;
 
 /// The topic read when none is given.
 pub const DEFAULT_TOPIC: &str = "/scan";
@@ -407,7 +407,7 @@ mod tests {
     use std::io::Cursor;
 
     use super::*;
-    use crate::io::ros2::{Time, laser_scan_schema};
+    use crate::ros2::{Time, laser_scan_schema};
 
     fn scan(i: u32) -> LaserScanMsg {
         LaserScanMsg {
@@ -585,11 +585,11 @@ mod tests {
         ));
         let jsonl = file("scans.jsonl", b"");
         assert!(matches!(
-            crate::io::open_recording(&jsonl, Some("/scan")),
+            crate::open_recording(&jsonl, Some("/scan")),
             Err(ReadError::NotMcap { .. })
         ));
-        assert!(crate::io::open_recording(&jsonl, None).is_ok());
+        assert!(crate::open_recording(&jsonl, None).is_ok());
         let good = file("good.mcap", &bytes);
-        assert_eq!(crate::io::open_recording(&good, None).unwrap().count(), 3);
+        assert_eq!(crate::open_recording(&good, None).unwrap().count(), 3);
     }
 }

@@ -1,4 +1,10 @@
-//! Readers of recorded scans (adapters to [`crate::Scan`]) and the writer of detections.
+//! # urbanscan-io
+//!
+//! The recording formats of urbanscan, in and out: readers of recorded scans (adapters to
+//! the detector's [`Scan`](detector::Scan)) and the writer of detections. The detector
+//! (`urbanscan-detector`) knows no file format; this crate turns recordings into its
+//! [`Scan`](detector::Scan)s and its [`FrameResult`](detector::FrameResult)s into
+//! `detections.jsonl`.
 //!
 //! * [`carmen`]: CARMEN logs (`FLASER`, `ROBOTLASER1`), e.g. the Radish data sets.
 //! * [`jsonl`]: one scan per JSON line (`stamp`, `angle_min`, `angle_increment`,
@@ -17,6 +23,17 @@
 //! `angle_increment` is zero or not finite, whose `range_min` exceeds its `range_max`,
 //! with more than [`MAX_BEAMS`] beams, or whose beams span more than [`MAX_SPAN`] (a full
 //! turn, 2π, plus [`SPAN_TOLERANCE`]).
+//!
+//! ```
+//! let text = r#"{"stamp": 1.0, "angle_min": -1.5, "angle_increment": 0.01, "range_min": 0.0, "range_max": 80.0, "ranges": [5.0, 5.5, null]}"#;
+//! let scans = urbanscan_io::read_str(text, "inline.jsonl", None)?;
+//! assert_eq!(scans.len(), 1);
+//! assert_eq!(scans[0].scan.ranges[2], f32::INFINITY); // `null`: no return
+//! assert!(scans[0].reference_pose.is_none());
+//! # Ok::<(), urbanscan_io::ReadError>(())
+//! ```
+
+#![warn(missing_docs)]
 
 pub mod carmen;
 pub mod cdr;
@@ -32,7 +49,7 @@ use std::fs::File;
 use std::io::{BufRead, BufReader};
 use std::path::Path;
 
-use crate::scan::{Pose2, Scan};
+use detector::scan::{Pose2, Scan};
 
 /// The most beams one scan may have: 100,000 (a full turn at 0.0036°, far beyond any
 /// planar scanner). Readers refuse scans with more.

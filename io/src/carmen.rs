@@ -22,7 +22,7 @@
 //! refuses (see [`super`]: a zero `angular_resolution`, a span beyond a full turn, …).
 
 use super::{MAX_BEAMS, RecordedScan, ScanFields, check_scan, parse_count, parse_f64};
-use crate::scan::{Pose2, Scan};
+use detector::scan::{Pose2, Scan};
 
 /// The fields of a `FLASER` line besides its ranges: `num_readings`, the laser pose and the
 /// odometry (6), `ipc_timestamp`, `ipc_hostname`, `logger_timestamp`.

@@ -7,9 +7,9 @@
 use std::collections::BTreeMap;
 use std::io::{BufReader, Cursor};
 
-use detector::io::ros2::{LASER_SCAN_TYPE, LaserScanMsg, Time, laser_scan_schema};
-use detector::io::{Format, MAX_BEAMS, RecordedScan, ScanReader, open_recording};
 use proptest::prelude::*;
+use urbanscan_io::ros2::{LASER_SCAN_TYPE, LaserScanMsg, Time, laser_scan_schema};
+use urbanscan_io::{Format, MAX_BEAMS, RecordedScan, ScanReader, open_recording};
 
 const FLASER: &str = "FLASER 3 1.0 2.0 3.0 0.5 0.5 0.1 0.5 0.5 0.1 12.5 host 12.5";
 const JSON: &str = r#"{"stamp": 1.0, "angle_min": -1.5, "angle_increment": 0.01, "range_min": 0.0, "range_max": 80.0, "ranges": [5.0, 5.5, null]}"#;
@@ -34,7 +34,7 @@ const HOSTILE: [&str; 16] = [
     "\"",
 ];
 
-fn consumed(reader: impl Iterator<Item = Result<RecordedScan, detector::io::ReadError>>) {
+fn consumed(reader: impl Iterator<Item = Result<RecordedScan, urbanscan_io::ReadError>>) {
     for rec in reader.take(10_000).flatten() {
         let s = &rec.scan;
         assert!(s.stamp.is_finite(), "{s:?}");
@@ -150,7 +150,7 @@ proptest! {
 
     #[test]
     fn the_mcap_reader_never_panics_on_bytes(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
-        let mut file = detector::io::mcap::MAGIC.to_vec();
+        let mut file = urbanscan_io::mcap::MAGIC.to_vec();
         file.extend(&bytes);
         read_mcap(&file, "bytes");
     }
@@ -189,7 +189,7 @@ fn the_valid_inputs_read() {
     .take(1)
     .collect();
     assert!(matches!(scans.as_slice(), [Ok(_)]));
-    let json = detector::io::read_str(JSON, "valid.jsonl", None).unwrap();
+    let json = urbanscan_io::read_str(JSON, "valid.jsonl", None).unwrap();
     assert_eq!(json.len(), 1);
     let dir = std::env::temp_dir().join(format!("detector-fuzz-valid-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -205,10 +205,10 @@ fn the_valid_inputs_read() {
 /// Regression (found by the property above): a record length field of exabytes made the
 /// MCAP reader allocate what it said and abort the process ("memory allocation of
 /// 1528997389266463415 bytes failed"). Now an error, past
-/// `detector::io::mcap::MAX_RECORD_BYTES`.
+/// `urbanscan_io::mcap::MAX_RECORD_BYTES`.
 #[test]
 fn an_mcap_record_longer_than_the_limit_is_an_error() {
-    let mut file = detector::io::mcap::MAGIC.to_vec();
+    let mut file = urbanscan_io::mcap::MAGIC.to_vec();
     file.push(0x01); // a Header record
     file.extend(0x1538_0000_0000_0000u64.to_le_bytes());
     file.extend([0u8; 32]);

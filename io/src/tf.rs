@@ -11,7 +11,7 @@ use std::collections::BTreeMap;
 
 use super::cdr::{CdrError, CdrReader};
 use super::ros2::{Time, read_header};
-use crate::scan::Pose2;
+use detector::scan::Pose2;
 
 /// The ROS 2 type name of a transform list.
 pub const TF_TYPE: &str = "tf2_msgs/msg/TFMessage";
@@ -125,8 +125,8 @@ impl TfTree {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::io::cdr::CdrWriter;
-    use crate::io::ros2::write_header;
+    use crate::cdr::CdrWriter;
+    use crate::ros2::write_header;
 
     fn tf_bytes(transforms: &[(f64, &str, &str, [f64; 3], f64)]) -> Vec<u8> {
         let mut w = CdrWriter::new();

@@ -3,14 +3,18 @@
 
 use std::io::Write;
 
-use detector::io::detections::DetectionsWriter;
-use detector::io::{Format, ReadError, read_all, read_str};
 use detector::{Detector, DetectorConfig};
+use urbanscan_io::detections::DetectionsWriter;
+use urbanscan_io::{Format, ReadError, read_all, read_str};
 
-const JSONL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/intel.jsonl.gz");
+// The Intel log is the detector's test data too (`detector/tests/data/`, one copy).
+const JSONL: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../detector/tests/data/intel.jsonl.gz"
+);
 const CARMEN: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/tests/data/intel-corrected.log.gz"
+    "/../detector/tests/data/intel-corrected.log.gz"
 );
 
 #[test]
@@ -42,7 +46,7 @@ fn both_intel_files_have_910_scans_of_180_beams_and_agree() {
     assert!((first.angle_increment - 1f64.to_radians()).abs() < 1e-12);
 }
 
-fn parse_error(result: Result<Vec<detector::io::RecordedScan>, ReadError>) -> (usize, String) {
+fn parse_error(result: Result<Vec<urbanscan_io::RecordedScan>, ReadError>) -> (usize, String) {
     match result {
         Err(ReadError::Parse { line, message, .. }) => (line, message),
         other => panic!("expected a parse error, got {other:?}"),
@@ -218,7 +222,7 @@ fn a_zero_angle_increment_is_refused() {
 /// finished it. Scans may span a full turn and have up to `MAX_BEAMS` beams.
 #[test]
 fn scans_beyond_a_full_turn_or_the_beam_limit_are_refused() {
-    use detector::io::MAX_BEAMS;
+    use urbanscan_io::MAX_BEAMS;
     let degree = 1f64.to_radians().to_string();
     // 361 beams at 1°: exactly a full turn, both ends included.
     assert!(read_str(&json_scan(&degree, 0.0, 80.0, 361), "x.jsonl", None).is_ok());
