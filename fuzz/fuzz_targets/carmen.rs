@@ -4,8 +4,8 @@
 
 use std::io::{BufRead, BufReader, Cursor};
 
-use detector::io::{Format, MAX_BEAMS, ScanReader};
 use libfuzzer_sys::fuzz_target;
+use urbanscan_io::{Format, MAX_BEAMS, ScanReader};
 
 fuzz_target!(|data: &[u8]| {
     let source: Box<dyn BufRead> = Box::new(BufReader::new(Cursor::new(data.to_vec())));

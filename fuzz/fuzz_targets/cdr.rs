@@ -5,6 +5,6 @@
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let _ = detector::io::ros2::LaserScanMsg::decode(data);
-    let _ = detector::io::tf::decode_tf(data);
+    let _ = urbanscan_io::ros2::LaserScanMsg::decode(data);
+    let _ = urbanscan_io::tf::decode_tf(data);
 });

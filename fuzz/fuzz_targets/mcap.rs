@@ -5,8 +5,8 @@
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
-use detector::io::{MAX_BEAMS, open_recording};
 use libfuzzer_sys::fuzz_target;
+use urbanscan_io::{MAX_BEAMS, open_recording};
 
 #[path = "common/mod.rs"]
 mod common;
