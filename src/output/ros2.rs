@@ -7,7 +7,7 @@ use sim::{ObjectTruth, Pose2};
 use urbanscan_io::cdr::CdrWriter;
 use urbanscan_io::ros2::{HEADER_DEFINITIONS, LaserScanMsg, Time, write_header};
 
-/// The ROS 2 type name of a transform list (the detector's reader takes the same).
+/// The ROS 2 type name of a transform list (the reader of `urbanscan-io` takes the same).
 pub use urbanscan_io::tf::TF_TYPE;
 /// The ROS 2 type name of urbanscan's ground-truth object list.
 pub const OBJECTS_TYPE: &str = "urbanscan_msgs/msg/ObjectArray";
