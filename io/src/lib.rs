@@ -1,9 +1,9 @@
 //! # urbanscan-io
 //!
 //! The recording formats of urbanscan, in and out: readers of recorded scans (adapters to
-//! the detector's [`Scan`](detector::Scan)) and the writer of detections. The detector
+//! the detector's [`Scan`]) and the writer of detections. The detector
 //! (`urbanscan-detector`) knows no file format; this crate turns recordings into its
-//! [`Scan`](detector::Scan)s and its [`FrameResult`](detector::FrameResult)s into
+//! [`Scan`]s and its [`FrameResult`](detector::FrameResult)s into
 //! `detections.jsonl`.
 //!
 //! * [`carmen`]: CARMEN logs (`FLASER`, `ROBOTLASER1`), e.g. the Radish data sets.
