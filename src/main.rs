@@ -325,6 +325,7 @@ impl<E: Into<anyhow::Error>> From<E> for Failure {
 }
 
 fn main() -> ExitCode {
+    end_quietly_when_stdout_closes();
     let cli = Cli::parse();
     exit_cleanly_on_signals();
     let result = dispatch(cli.command);
@@ -343,6 +344,22 @@ fn main() -> ExitCode {
         }
     }
 }
+
+/// A reader that closes standard output early (`urbanscan generate | head`) ends the
+/// process as it ends `cat`: by SIGPIPE's default action. Rust's runtime ignores SIGPIPE,
+/// so every later print to the closed pipe would panic. Output files are unaffected: the
+/// commands print to standard output after their files are finished.
+#[cfg(unix)]
+fn end_quietly_when_stdout_closes() {
+    // SAFETY: `signal` with `SIG_DFL` installs no handler code; called first in `main`,
+    // before any other thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
+#[cfg(not(unix))]
+fn end_quietly_when_stdout_closes() {}
 
 /// On SIGINT or SIGTERM, removes the temporaries being written (the hidden staging
 /// directories and `.partial` files; finished files and caches stay) and exits with

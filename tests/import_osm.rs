@@ -85,6 +85,38 @@ fn import_osm_writes_a_valid_scenario_and_refuses_bad_options() {
     assert!(!bad.exists());
 }
 
+#[cfg(unix)]
+#[test]
+fn a_reader_that_closes_the_pipe_early_ends_generate_quietly() {
+    use std::io::Read;
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::Stdio;
+    // A 6×6 city is far more than a pipe's buffer (64 KiB), so the writer is still
+    // writing when the reader goes.
+    let mut child = common::urbanscan()
+        .args(["generate", "--seed", "1", "--blocks", "6x6"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Read the first bytes, as `head -c 64` does, then close the pipe.
+    let mut stdout = child.stdout.take().unwrap();
+    let mut first = [0u8; 64];
+    stdout.read_exact(&mut first).unwrap();
+    drop(stdout);
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    // Ended by SIGPIPE (13 on Linux and the BSDs), as `cat` is; a panic would exit with
+    // status 101.
+    assert_eq!(
+        output.status.signal(),
+        Some(13),
+        "{:?}: {stderr}",
+        output.status
+    );
+}
+
 #[test]
 fn generate_writes_the_same_valid_city_for_the_same_seed() {
     let dir = scratch("generate");
