@@ -427,20 +427,24 @@ pub(crate) fn register_with_hold_voting(
             .max_correspondence_distance
             .max(config.min_correspondence_distance),
     );
-    // Global alignment around `centre`, refined by ICP.
-    let acquire = |centre: Pose2| {
-        let alignment = align(reference.grid()?, samples(), centre, global)?;
+    // An alignment refined by ICP.
+    let refine = |alignment: &Pose2| {
         let mut solved = icp(
             reference,
             &current,
-            alignment.previous_from_current,
+            *alignment,
             refine_gate,
             prior_spread,
             vote_prior,
             config,
         );
         solved.registration.global_alignment = true;
-        Some(solved)
+        solved
+    };
+    // Global alignment around `centre`, refined by ICP.
+    let acquire = |centre: Pose2| {
+        let alignment = align(reference.grid()?, samples(), centre, global)?;
+        Some(refine(&alignment.previous_from_current))
     };
     // Only evaluated once an alignment exists, so the grid is there (0 otherwise).
     let score = |solved: &Solved| {
@@ -476,16 +480,7 @@ pub(crate) fn register_with_hold_voting(
         let mut optimum: Option<Solved> = None;
         let mut replacement: Option<(Solved, (u32, u32, u32))> = None;
         for alignment in found {
-            let mut solved = icp(
-                reference,
-                &current,
-                alignment.previous_from_current,
-                refine_gate,
-                prior_spread,
-                vote_prior,
-                config,
-            );
-            solved.registration.global_alignment = true;
+            let solved = refine(&alignment.previous_from_current);
             let (weakest, objects) = solved
                 .support
                 .map_or((0.0, 0.0), |m| (consensus::eigen(m)[1].0, m[0] + m[2]));
