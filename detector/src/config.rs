@@ -467,6 +467,20 @@ pub struct ConsensusConfig {
     /// not. Default 0.03. Without it, `campus` 0.917 → 0.855 (the registration stayed at
     /// the speed before the ego accelerated) and `stop-and-go` FPR 4 → 7.5 %.
     pub fine_prior_max_disagreement: f64,
+    /// The vote: a trusted prior (while it votes in the fine vote) counts as this many
+    /// supporters of every hypothesis within `tolerance` of its correction, so that a
+    /// correction away from the motion of the scans before needs that many more objects.
+    /// Default 1; 0: the prior does not vote (the behaviour before session 12).
+    ///
+    /// Measured on the speed sweep (`scenarios/speed-sweep.ron`, its 132 cells, seed 21,
+    /// 0 → 1): at 37.5 Hz, 40 km/h ego and 20 km/h targets, two slower cars ahead
+    /// outvoted the static world by the minimum advantage in one scan and the
+    /// constant-velocity prior carried their motion on (registration p95 0.145 → 0.009 m,
+    /// probabilistic TPR 0.853 → 0.916, FPR 6.8 → 0.2 %). 29 cells change, the mean AUC
+    /// 0.9535 → 0.9542; the worst change is 30/20 km/h at 37.5 Hz, p95 0.014 → 0.017 m. On
+    /// the 15 shipped scenarios and the reference city, no TPR, FPR or registration figure
+    /// moves by more than 0.001 (BENCHMARKS.md, session 12).
+    pub coarse_prior_weight: usize,
 }
 
 impl Default for ConsensusConfig {
@@ -485,6 +499,7 @@ impl Default for ConsensusConfig {
             fine_margin: 2.0,
             fine_prior_weight: 5.0,
             fine_prior_max_disagreement: 0.03,
+            coarse_prior_weight: 1,
         }
     }
 }

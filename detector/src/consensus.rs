@@ -56,7 +56,10 @@
 //! vote is withdrawn ([`crate::pipeline`]) while the fine vote without it has disagreed
 //! with the vote with it by more than `fine_prior_max_disagreement`, averaged over about
 //! ten scans: data that keep contradicting the prior in one direction mean the ego
-//! changed speed.
+//! changed speed. While it votes there, it also votes in the vote above, as
+//! `coarse_prior_weight` supporters of the hypotheses within `tolerance` of its correction:
+//! two slower cars ahead that outvote the static world by the bare `min_advantage` in one
+//! scan no longer carry the estimate (and through the prior, the scans after) with them.
 //!
 //! The cost is linear in the pairs plus quadratic in the (few) segments: the pairs are
 //! ICP's own, so no nearest-neighbour search is repeated.
@@ -346,10 +349,21 @@ impl<'a> Ballot<'a> {
         (best.1 >= baseline + config.fine_margin && best.0 != [0.0, 0.0]).then_some(best.0)
     }
 
-    /// The vote. `None` when no correction wins by `min_advantage` supporters.
-    pub(crate) fn vote(&self) -> Option<Verdict> {
+    /// The vote. `None` when no correction wins by `min_advantage` supporters. `prior`:
+    /// the trusted prior's correction and its weight as a voter (it supports every
+    /// hypothesis within `tolerance` of its correction).
+    pub(crate) fn vote(&self, prior: Option<([f64; 2], usize)>) -> Option<Verdict> {
         let config = self.config;
-        let baseline = self.support([0.0, 0.0]);
+        let prior_support = |hypothesis: [f64; 2]| {
+            prior.map_or(0, |(p, weight)| {
+                if (hypothesis[0] - p[0]).hypot(hypothesis[1] - p[1]) <= config.tolerance {
+                    weight
+                } else {
+                    0
+                }
+            })
+        };
+        let baseline = self.support([0.0, 0.0]) + prior_support([0.0, 0.0]);
         // The best hypothesis; ties go to the earliest segment (beam order), deterministic.
         let mut best: Option<([f64; 2], usize)> = None;
         for segment in self
@@ -361,7 +375,7 @@ impl<'a> Ballot<'a> {
             if hypothesis[0].hypot(hypothesis[1]) <= config.tolerance {
                 continue;
             }
-            let count = self.support(hypothesis);
+            let count = self.support(hypothesis) + prior_support(hypothesis);
             if best.is_none_or(|(_, most)| count > most) {
                 best = Some((hypothesis, count));
             }
@@ -476,7 +490,7 @@ fn fine_normal_equations(
 /// [`Ballot::vote`] over `rows`.
 #[cfg(test)]
 fn vote(rows: &[Row], segments: usize, config: &ConsensusConfig) -> Option<Verdict> {
-    Ballot::new(rows, segments, config).vote()
+    Ballot::new(rows, segments, config).vote(None)
 }
 
 #[cfg(test)]
@@ -599,6 +613,34 @@ mod tests {
             rows.extend(pole(segment, [-0.03, 0.0], 3));
         }
         assert_eq!(Ballot::new(&rows, 6, &off).fine(None), None);
+    }
+
+    #[test]
+    fn a_trusted_prior_keeps_a_narrow_majority_of_moving_objects_from_moving_the_estimate() {
+        // The estimate follows the prior and two static poles; four segments of two slower
+        // cars say the points must move 0.094 m back: five supporters against three (the
+        // facade supports both), the default advantage of two.
+        let mut rows = Vec::new();
+        for segment in 0..2 {
+            rows.extend(pole(segment, [0.0, 0.0], 3));
+        }
+        for segment in 2..6 {
+            rows.extend(pole(segment, [0.094, 0.0], 3));
+        }
+        rows.extend(facade(6, 0.0, 100));
+        let config = config();
+        let ballot = Ballot::new(&rows, 7, &config);
+        let moved = ballot.vote(None).unwrap();
+        assert!((moved.correction[0] + 0.094).abs() < 1e-9, "{moved:?}");
+        assert_eq!(moved.support, (5, 3));
+        // The prior at no correction, as one more supporter: five against four, under the
+        // advantage.
+        assert_eq!(ballot.vote(Some(([0.0, 0.0], 1))), None);
+        // A prior that sides with the cars adds to them instead.
+        let with_cars = ballot.vote(Some(([-0.094, 0.0], 1))).unwrap();
+        assert_eq!(with_cars.support, (6, 3));
+        // A prior farther than the tolerance from both supports neither.
+        assert_eq!(ballot.vote(Some(([0.2, 0.0], 1))).unwrap().support, (5, 3));
     }
 
     #[test]

@@ -702,7 +702,16 @@ fn icp(
         })
         .collect();
     let ballot = consensus::Ballot::new(&rows, count, &config.consensus);
-    let Some(verdict) = ballot.vote() else {
+    let coarse_prior = vote_prior
+        .filter(|_| config.consensus.coarse_prior_weight > 0)
+        .map(|(prior, _)| {
+            let estimate = registration.previous_from_current;
+            (
+                [prior.x - estimate.x, prior.y - estimate.y],
+                config.consensus.coarse_prior_weight,
+            )
+        });
+    let Some(verdict) = ballot.vote(coarse_prior) else {
         let mut registration = registration;
         let estimate = registration.previous_from_current;
         let data = ballot.fine(None);
