@@ -1,6 +1,8 @@
 //! `urbanscan bench`: throughput on the user's machine, one thread per measurement, on the
 //! reference city (`sim::reference::reference_city`: ≥ 400 buildings, ≥ 200 moving agents,
-//! 361 beams, per-beam timing on).
+//! 361 beams, per-beam timing on), and `urbanscan simulate` end to end on a generated
+//! 9×9 city (`generate --seed 1 --blocks 9x9 --traffic medium`: 284 IDM and social-force
+//! agents), beside the simulator alone on that city.
 
 use std::time::Instant;
 
@@ -23,6 +25,12 @@ pub struct BenchFigures {
     pub detector_frames_per_s: f64,
     /// Simulate, detect and score on one thread, scans per second.
     pub loop_scans_per_s: f64,
+    /// The full simulator alone on the generated 9×9 city, scans per second (its 600 s,
+    /// whatever `scans`).
+    pub city_sim_scans_per_s: f64,
+    /// `urbanscan simulate` on the generated 9×9 city, Parquet and manifest written
+    /// (to the system's temporary directory, removed after), scans per second.
+    pub simulate_scans_per_s: f64,
     /// Scans per measurement.
     pub scans: usize,
     /// Beams per scan.
@@ -34,8 +42,25 @@ fn rate(n: usize, t: Instant) -> f64 {
     if s > 0.0 { n as f64 / s } else { 0.0 }
 }
 
-/// Runs the four measurements with `scans` scans each.
-pub fn bench(scans: usize) -> Result<BenchFigures, RunError> {
+/// Why a bench run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    /// A run failed.
+    #[error(transparent)]
+    Run(#[from] RunError),
+    /// The simulator could not start.
+    #[error(transparent)]
+    Sim(#[from] sim::SimError),
+    /// The city could not be generated (a bug: its options are fixed).
+    #[error(transparent)]
+    Generate(#[from] sim::generate::GenerateError),
+    /// `simulate` failed (writing to the temporary directory).
+    #[error(transparent)]
+    Simulate(#[from] crate::simulate::SimulateError),
+}
+
+/// Runs the reference-city measurements with `scans` scans each, then the city ones.
+pub fn bench(scans: usize) -> Result<BenchFigures, BenchError> {
     let scenario = sim::reference::reference_city(1);
     let options = SimOptions::default();
 
@@ -85,14 +110,57 @@ pub fn bench(scans: usize) -> Result<BenchFigures, RunError> {
     }
     let loop_rate = rate(n, t);
 
+    let (city_sim_rate, simulate_rate) = city()?;
+
     Ok(BenchFigures {
         raycast_scans_per_s: raycast_rate,
         sim_scans_per_s: sim_rate,
         detector_frames_per_s: detector_rate,
         loop_scans_per_s: loop_rate,
+        city_sim_scans_per_s: city_sim_rate,
+        simulate_scans_per_s: simulate_rate,
         scans,
         beams,
     })
+}
+
+/// The simulated duration of the city measurements, seconds: issue 20's `simulate city.ron
+/// --duration 600` (22,500 scans at 37.5 Hz), long enough that starting the simulator and
+/// closing the files weigh little.
+const CITY_DURATION: f64 = 600.0;
+
+/// The simulator alone and `simulate` end to end on the generated 9×9 city, scans per
+/// second.
+fn city() -> Result<(f64, f64), BenchError> {
+    let city = sim::generate::generate(&sim::generate::CityOptions {
+        seed: 1,
+        blocks: (9, 9),
+        traffic: sim::generate::Traffic::Medium,
+    })?;
+    let text = sim::generate::to_ron(&city);
+    let options = SimOptions {
+        seed: None,
+        duration: Some(CITY_DURATION),
+    };
+
+    let mut simulator = Simulator::new(&city, &options)?;
+    let t = Instant::now();
+    let n = simulator.by_ref().map(std::hint::black_box).count();
+    let sim_rate = rate(n, t);
+
+    let out = std::env::temp_dir().join(format!("urbanscan-bench-{}", std::process::id()));
+    let t = Instant::now();
+    let written = crate::simulate::simulate_to_dir(&city, &text, &options, &out, |_, _| {});
+    let elapsed = t.elapsed().as_secs_f64();
+    // Best effort: the figures stand even if the temporary directory stays behind.
+    let _ = std::fs::remove_dir_all(&out);
+    let (_, manifest) = written?;
+    let simulate_rate = if elapsed > 0.0 {
+        manifest.frames as f64 / elapsed
+    } else {
+        0.0
+    };
+    Ok((sim_rate, simulate_rate))
 }
 
 /// The figures of the ten-minute drive: the whole reference city's 600 s run through the

@@ -3,9 +3,11 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::mpsc::sync_channel;
 
 use serde::Serialize;
-use sim::{Scenario, SimOptions, Simulator};
+
+use sim::{Frame, Scenario, SimOptions, Simulator};
 
 use crate::output::manifest::{self, FORMAT_VERSION};
 use crate::output::parquet::DatasetWriter;
@@ -105,18 +107,34 @@ pub fn simulate_to_dir(
     let facts = sensor_facts(&simulator);
     let seed = simulator.seed();
     let mut done = 0;
-    while let Some(frame) = simulator.next_frame() {
-        writer.write(&frame)?;
-        for c in &frame.truth.collisions {
-            let line =
-                serde_json::json!({"frame": frame.scan.frame, "time": c.time, "a": c.a, "b": c.b});
-            collisions.push_str(&line.to_string());
-            collisions.push('\n');
-            n_collisions += 1;
+    // The simulator runs on its own thread and hands frames to this one, which encodes
+    // them: on a generated 9×9 city writing is a third of the time (BENCHMARKS.md). The
+    // frames arrive in order, so the files are those of one thread, byte for byte.
+    let (tx, rx) = sync_channel::<Frame>(64);
+    std::thread::scope(|scope| -> Result<(), SimulateError> {
+        scope.spawn(move || {
+            while let Some(frame) = simulator.next_frame() {
+                if tx.send(frame).is_err() {
+                    break;
+                }
+            }
+        });
+        // On a write error `rx` is dropped on return, which stops the simulator.
+        for frame in rx {
+            writer.write(&frame)?;
+            for c in &frame.truth.collisions {
+                let line = serde_json::json!({
+                    "frame": frame.scan.frame, "time": c.time, "a": c.a, "b": c.b
+                });
+                collisions.push_str(&line.to_string());
+                collisions.push('\n');
+                n_collisions += 1;
+            }
+            done += 1;
+            progress(done, total);
         }
-        done += 1;
-        progress(done, total);
-    }
+        Ok(())
+    })?;
     let (frames, object_rows) = writer.finish()?;
     std::fs::write(&collisions_path, collisions)
         .map_err(|e| OutputError::io(&collisions_path, e))?;

@@ -147,66 +147,40 @@ fn parquet_err(path: &Path, e: impl std::fmt::Display) -> OutputError {
     }
 }
 
-/// How the files are encoded.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Encoding {
-    /// `urbanscan simulate`: zstd level 3, dictionaries and page statistics everywhere.
-    Compact,
-    /// Datasets: zstd level 3, no dictionaries, statistics per column chunk only. Measured
-    /// on generated cities (`benches/dataset.rs`): about 40 % less writing time and 15 %
-    /// smaller files (the per-beam floats never repeat, and zstd finds the patterns of the
-    /// others without a dictionary).
-    Fast,
-}
-
-fn writer(
-    path: &Path,
-    schema: SchemaRef,
-    encoding: Encoding,
-) -> Result<ArrowWriter<File>, OutputError> {
+/// A Parquet writer: zstd level 3, row groups of 4,096 rows, no dictionaries, statistics
+/// per column chunk only. Measured on generated cities (`benches/dataset.rs`): about 40 %
+/// less writing time than with dictionaries and page statistics, and 15 % smaller files
+/// (the per-beam floats never repeat, and zstd finds the patterns of the others without a
+/// dictionary). `urbanscan simulate` used dictionaries until session 12.
+fn writer(path: &Path, schema: SchemaRef) -> Result<ArrowWriter<File>, OutputError> {
     let file = File::create(path).map_err(|e| OutputError::io(path, e))?;
     let level = ZstdLevel::try_new(3).map_err(|e| parquet_err(path, e))?;
-    let mut props = WriterProperties::builder()
+    let props = WriterProperties::builder()
         .set_compression(Compression::ZSTD(level))
-        .set_max_row_group_row_count(Some(4096));
-    if encoding == Encoding::Fast {
-        props = props
-            .set_dictionary_enabled(false)
-            .set_statistics_enabled(EnabledStatistics::Chunk);
-    }
+        .set_max_row_group_row_count(Some(4096))
+        .set_dictionary_enabled(false)
+        .set_statistics_enabled(EnabledStatistics::Chunk);
     ArrowWriter::try_new(file, schema, Some(props.build())).map_err(|e| parquet_err(path, e))
 }
 
 impl DatasetWriter {
-    /// Creates both files in `dir`.
+    /// Creates both files in `dir` (`scans.parquet` and `objects.parquet`).
     pub fn create(dir: &Path) -> Result<DatasetWriter, OutputError> {
-        DatasetWriter::open(
-            &dir.join("scans.parquet"),
-            &dir.join("objects.parquet"),
-            Encoding::Compact,
-        )
+        DatasetWriter::create_files(&dir.join("scans.parquet"), &dir.join("objects.parquet"))
     }
 
-    /// Creates the two files under any names, encoded for writing speed (the shards of
-    /// `urbanscan dataset`): the same schemas (`scans_path` one row per scan,
-    /// `objects_path` one row per object per scan), without dictionaries.
+    /// Creates the two files under any names (the shards of `urbanscan dataset`): the same
+    /// schemas (`scans_path` one row per scan, `objects_path` one row per object per
+    /// scan).
     pub fn create_files(
         scans_path: &Path,
         objects_path: &Path,
     ) -> Result<DatasetWriter, OutputError> {
-        DatasetWriter::open(scans_path, objects_path, Encoding::Fast)
-    }
-
-    fn open(
-        scans_path: &Path,
-        objects_path: &Path,
-        encoding: Encoding,
-    ) -> Result<DatasetWriter, OutputError> {
         let scans_path = scans_path.to_path_buf();
         let objects_path = objects_path.to_path_buf();
         Ok(DatasetWriter {
-            scans: writer(&scans_path, scans_schema(), encoding)?,
-            objects: writer(&objects_path, objects_schema(), encoding)?,
+            scans: writer(&scans_path, scans_schema())?,
+            objects: writer(&objects_path, objects_schema())?,
             scans_path,
             objects_path,
             scan_cols: ScanColumns::default(),

@@ -9,6 +9,7 @@
 //!   among everything else, with traffic lights and triggers, into [`Timeline`]s.
 
 pub mod models;
+mod neighbours;
 pub mod path;
 pub mod traffic;
 pub mod trajectory;

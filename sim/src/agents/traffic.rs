@@ -26,6 +26,7 @@
 use std::collections::VecDeque;
 
 use super::models::{Leader, Neighbour, idm_acceleration, social_force, unit};
+use super::neighbours::NeighbourGrid;
 use super::path::Path;
 use super::{BodyState, Trajectory};
 use crate::geometry::{Pose2, Vec2};
@@ -212,6 +213,31 @@ struct Body {
     object: usize,
     state: BodyState,
     shape: BodyShape,
+}
+
+/// The moving bodies of one step and the grid that finds those near a point.
+struct Neighbours<'a> {
+    bodies: &'a [Body],
+    grid: NeighbourGrid,
+    /// The largest `radius_bound` of the bodies, metres: a query reaches this much
+    /// farther than the planner's own distance, since its tests add each body's bound.
+    largest_radius_bound: f64,
+}
+
+impl<'a> Neighbours<'a> {
+    fn new(bodies: &'a [Body], idm: &IdmConfig, social: &SocialConfig) -> Self {
+        let largest_radius_bound = bodies
+            .iter()
+            .map(|b| b.shape.radius_bound())
+            .fold(0.0, f64::max);
+        // One cell per IDM lookahead: a driver's query then spans at most 3 × 3 cells.
+        let cell = idm.lookahead.max(social.cutoff) + largest_radius_bound;
+        Neighbours {
+            bodies,
+            grid: NeighbourGrid::new(bodies.iter().map(|b| b.state.pose.translation()), cell),
+            largest_radius_bound,
+        }
+    }
 }
 
 /// The behaviour engine of a scene.
@@ -413,8 +439,10 @@ impl Traffic {
         while (self.next as f64) * self.step <= until {
             let time = self.next as f64 * self.step;
             let bodies = self.bodies(time, objects, ego, ego_shape);
+            let scene = Neighbours::new(&bodies, &self.idm, &self.social);
+            let mut near = Vec::new();
             let samples: Vec<Sample> = (0..self.drivers.len())
-                .map(|i| self.plan(i, time, &bodies))
+                .map(|i| self.plan(i, time, &scene, &mut near))
                 .collect();
             for (driver, sample) in self.drivers.iter_mut().zip(samples) {
                 driver.integrate(sample, self.step);
@@ -455,8 +483,18 @@ impl Traffic {
                 shape: object.shape,
             })
             .collect();
+        // Object index → body index (bodies are in object order, parked ones left out).
+        let mut body_of = vec![usize::MAX; objects.len()];
+        for (index, body) in bodies.iter().enumerate() {
+            if let Some(slot) = body_of.get_mut(body.object) {
+                *slot = index;
+            }
+        }
         for driver in &self.drivers {
-            if let Some(body) = bodies.iter_mut().find(|b| b.object == driver.object) {
+            if let Some(body) = body_of
+                .get(driver.object)
+                .and_then(|&index| bodies.get_mut(index))
+            {
                 body.state = driver.state();
             }
         }
@@ -469,8 +507,14 @@ impl Traffic {
     }
 
     /// The step of driver `index` starting at `time`.
-    fn plan(&mut self, index: usize, time: f64, bodies: &[Body]) -> Sample {
-        let ego = bodies.last().map(|b| b.state.pose.translation());
+    fn plan(
+        &mut self,
+        index: usize,
+        time: f64,
+        scene: &Neighbours<'_>,
+        near: &mut Vec<usize>,
+    ) -> Sample {
+        let ego = scene.bodies.last().map(|b| b.state.pose.translation());
         let step = self.step;
         let Some(driver) = self.drivers.get_mut(index) else {
             return NO_DRIVER;
@@ -499,13 +543,20 @@ impl Traffic {
             };
         }
         if idm {
-            self.plan_idm(index, time, bodies, step)
+            self.plan_idm(index, time, scene, near, step)
         } else {
-            self.plan_social(index, time, bodies)
+            self.plan_social(index, time, scene, near)
         }
     }
 
-    fn plan_idm(&mut self, index: usize, time: f64, bodies: &[Body], step: f64) -> Sample {
+    fn plan_idm(
+        &mut self,
+        index: usize,
+        time: f64,
+        scene: &Neighbours<'_>,
+        near: &mut Vec<usize>,
+        step: f64,
+    ) -> Sample {
         let config = self.idm.clone();
         let lights = &self.lights;
         let Some(driver) = self.drivers.get_mut(index) else {
@@ -624,7 +675,12 @@ impl Traffic {
             }
         }
         let position = path.at(*s);
-        for body in bodies {
+        scene.grid.near(
+            position.0,
+            config.lookahead + scene.largest_radius_bound + half_length,
+            near,
+        );
+        for body in near.iter().filter_map(|&i| scene.bodies.get(i)) {
             if body.object == object {
                 continue;
             }
@@ -668,7 +724,13 @@ impl Traffic {
         Sample::Path { s: *s, v: *v, a }
     }
 
-    fn plan_social(&mut self, index: usize, time: f64, bodies: &[Body]) -> Sample {
+    fn plan_social(
+        &mut self,
+        index: usize,
+        time: f64,
+        scene: &Neighbours<'_>,
+        near: &mut Vec<usize>,
+    ) -> Sample {
         let config = self.social.clone();
         let Some(driver) = self.drivers.get_mut(index) else {
             return NO_DRIVER;
@@ -730,7 +792,10 @@ impl Traffic {
             _ => [0.0, 0.0],
         };
         let mut neighbours = Vec::new();
-        for body in bodies {
+        scene
+            .grid
+            .near(*p, config.cutoff + scene.largest_radius_bound, near);
+        for body in near.iter().filter_map(|&i| scene.bodies.get(i)) {
             if body.object == object {
                 continue;
             }
