@@ -12,9 +12,13 @@
 //! manifest is present, was made with the same options and whose files match their
 //! SHA-256, and rebuilds the others from scratch. `manifest.json` and `README.md` are
 //! derived from the per-scenario manifests present, whoever wrote them, so that
-//! `--shard I/N` jobs writing into one directory need no coordinator.
+//! shard jobs ([`DatasetOptions::shard`]) writing into one directory need no coordinator.
+//!
+//! The options are typed; the command line (`urbanscan dataset`, `src/cli/dataset.rs`)
+//! reads its flags into them and names the flags in its messages.
 
 use std::collections::{BTreeMap, BTreeSet};
+use std::fmt;
 use std::fmt::Write as _;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
@@ -140,7 +144,7 @@ impl Split {
         ] {
             if !(f.is_finite() && (0.0..=1.0).contains(&f)) {
                 return Err(DatasetError::invalid(
-                    "--split",
+                    DatasetOption::Split,
                     &text,
                     format!("{name} = {f} is not a fraction between 0 and 1"),
                 ));
@@ -149,7 +153,7 @@ impl Split {
         let sum = self.train + self.val + self.test;
         if (sum - 1.0).abs() > 1e-9 {
             return Err(DatasetError::invalid(
-                "--split",
+                DatasetOption::Split,
                 &text,
                 format!("the fractions sum to {sum}, not 1"),
             ));
@@ -197,9 +201,13 @@ pub struct DatasetOptions {
     pub split: Split,
     /// Simulated duration of every scenario, seconds (replaces the scenarios' own).
     pub duration: Option<f64>,
-    /// Scenario parameters (`--set KEY=VALUE`, `$name` in the files), for every scenario
-    /// file; not with the generator (generated cities declare none).
+    /// Scenario parameters (`$name` in the files), for every scenario file; not with the
+    /// generator (generated cities declare none).
     pub params: BTreeMap<String, f64>,
+    /// The body of the dataset card's "Made with" section (Markdown: how to make this
+    /// dataset again, such as the command line that made it); no such section when
+    /// `None`. The same for every shard job of one dataset.
+    pub made_with: Option<String>,
 }
 
 impl DatasetOptions {
@@ -215,6 +223,7 @@ impl DatasetOptions {
             split: Split::default(),
             duration: None,
             params: BTreeMap::new(),
+            made_with: None,
         }
     }
 
@@ -222,7 +231,7 @@ impl DatasetOptions {
         self.split.validate()?;
         if self.frames_per_shard == 0 {
             return Err(DatasetError::invalid(
-                "--frames-per-shard",
+                DatasetOption::FramesPerShard,
                 "0",
                 "must be at least 1".into(),
             ));
@@ -231,14 +240,14 @@ impl DatasetOptions {
             && i >= n
         {
             return Err(DatasetError::invalid(
-                "--shard",
+                DatasetOption::Shard,
                 &format!("{i}/{n}"),
                 "needs I < N".into(),
             ));
         }
         if !(self.formats.parquet || self.formats.mcap) {
             return Err(DatasetError::invalid(
-                "--format",
+                DatasetOption::Formats,
                 "",
                 "names no format".into(),
             ));
@@ -246,20 +255,24 @@ impl DatasetOptions {
         if let Some(d) = self.duration
             && let Some(problem) = sim::scenario::duration_problem(d)
         {
-            return Err(DatasetError::invalid("--duration", &d.to_string(), problem));
+            return Err(DatasetError::invalid(
+                DatasetOption::Duration,
+                &d.to_string(),
+                problem,
+            ));
         }
         match &self.source {
             Source::Generator { seeds, blocks, .. } => {
                 if let Some((key, value)) = self.params.iter().next() {
                     return Err(DatasetError::invalid(
-                        "--set",
+                        DatasetOption::Params,
                         &format!("{key}={value}"),
-                        "sets a scenario parameter, and generated cities declare none (use --scenarios)".into(),
+                        GENERATED_CITIES_DECLARE_NO_PARAMETER.into(),
                     ));
                 }
                 if seeds.is_empty() {
                     return Err(DatasetError::invalid(
-                        "--seeds",
+                        DatasetOption::Seeds,
                         &format!("{}..{}", seeds.start, seeds.end),
                         "is empty (the end is excluded)".into(),
                     ));
@@ -267,7 +280,7 @@ impl DatasetOptions {
                 sim::generate::parse_blocks(&format!("{}x{}", blocks.0, blocks.1)).map_err(
                     |e| {
                         DatasetError::invalid(
-                            "--blocks",
+                            DatasetOption::Blocks,
                             &format!("{}x{}", blocks.0, blocks.1),
                             e.to_string(),
                         )
@@ -277,7 +290,7 @@ impl DatasetOptions {
             Source::Scenarios(paths) => {
                 if paths.is_empty() {
                     return Err(DatasetError::invalid(
-                        "--scenarios",
+                        DatasetOption::Scenarios,
                         "",
                         "names no scenario file".into(),
                     ));
@@ -315,14 +328,64 @@ pub struct DatasetSummary {
     pub wall_s: f64,
 }
 
+/// The reason of [`DatasetError::Invalid`] for parameters set with a generator.
+pub const GENERATED_CITIES_DECLARE_NO_PARAMETER: &str =
+    "sets a scenario parameter, and generated cities declare none (use scenario files)";
+
+/// An option of [`DatasetOptions`] (or of its [`Source`]), as errors name it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DatasetOption {
+    /// [`Source::Generator::seeds`].
+    Seeds,
+    /// [`Source::Generator::blocks`].
+    Blocks,
+    /// [`Source::Scenarios`].
+    Scenarios,
+    /// [`DatasetOptions::frames_per_shard`].
+    FramesPerShard,
+    /// [`DatasetOptions::shard`].
+    Shard,
+    /// [`DatasetOptions::formats`].
+    Formats,
+    /// [`DatasetOptions::split`].
+    Split,
+    /// [`DatasetOptions::duration`].
+    Duration,
+    /// [`DatasetOptions::params`].
+    Params,
+}
+
+impl DatasetOption {
+    /// The field's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            DatasetOption::Seeds => "seeds",
+            DatasetOption::Blocks => "blocks",
+            DatasetOption::Scenarios => "scenarios",
+            DatasetOption::FramesPerShard => "frames_per_shard",
+            DatasetOption::Shard => "shard",
+            DatasetOption::Formats => "formats",
+            DatasetOption::Split => "split",
+            DatasetOption::Duration => "duration",
+            DatasetOption::Params => "params",
+        }
+    }
+}
+
+impl fmt::Display for DatasetOption {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// Why a dataset could not be built.
 #[derive(Debug, thiserror::Error)]
 pub enum DatasetError {
     /// An option has a bad value.
     #[error("{option}: {value:?} {reason}")]
     Invalid {
-        /// The option, as on the command line.
-        option: &'static str,
+        /// The option.
+        option: DatasetOption,
         /// The value given.
         value: String,
         /// What is wrong.
@@ -361,129 +424,13 @@ pub enum DatasetError {
 }
 
 impl DatasetError {
-    fn invalid(option: &'static str, value: &str, reason: String) -> DatasetError {
+    fn invalid(option: DatasetOption, value: &str, reason: String) -> DatasetError {
         DatasetError::Invalid {
             option,
             value: value.to_owned(),
             reason,
         }
     }
-}
-
-/// Reads `train=0.8,val=0.1,test=0.1` (any order; a split left out is 0), validated.
-pub fn parse_split(text: &str) -> Result<Split, DatasetError> {
-    let mut split = Split {
-        train: 0.0,
-        val: 0.0,
-        test: 0.0,
-    };
-    let mut seen = BTreeSet::new();
-    for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
-        let bad =
-            |reason: &str| DatasetError::invalid("--split", text, format!("{part:?}: {reason}"));
-        let (name, value) = part
-            .split_once('=')
-            .ok_or_else(|| bad("expected NAME=FRACTION"))?;
-        let value: f64 = value
-            .trim()
-            .parse()
-            .map_err(|_| bad("the fraction is not a number"))?;
-        let name = name.trim().to_ascii_lowercase();
-        let slot = match name.as_str() {
-            "train" => &mut split.train,
-            "val" | "validation" => &mut split.val,
-            "test" => &mut split.test,
-            _ => return Err(bad("the split must be train, val or test")),
-        };
-        if !seen.insert(name.clone()) {
-            return Err(bad("given twice"));
-        }
-        *slot = value;
-    }
-    if seen.is_empty() {
-        return Err(DatasetError::invalid(
-            "--split",
-            text,
-            "expected train=F,val=F,test=F".into(),
-        ));
-    }
-    split.validate().map_err(|e| match e {
-        DatasetError::Invalid { reason, .. } => DatasetError::invalid("--split", text, reason),
-        other => other,
-    })?;
-    Ok(split)
-}
-
-/// Two whole numbers `A<separator>B` of option `option`, the error naming `form` (such as
-/// `I/N`) and which of the two is bad.
-fn parse_pair<T: std::str::FromStr>(
-    option: &'static str,
-    text: &str,
-    separator: &str,
-    form: (&str, &str, &str),
-) -> Result<(T, T), DatasetError> {
-    let bad = |reason: String| DatasetError::invalid(option, text, reason);
-    let (a, b) = text
-        .trim()
-        .split_once(separator)
-        .ok_or_else(|| bad(format!("expected {}", form.0)))?;
-    let a = a
-        .trim()
-        .parse()
-        .map_err(|_| bad(format!("{} is not a whole number", form.1)))?;
-    let b = b
-        .trim()
-        .parse()
-        .map_err(|_| bad(format!("{} is not a whole number", form.2)))?;
-    Ok((a, b))
-}
-
-/// Reads `I/N` (whole numbers, `I < N`): [`shared::parse_shard`].
-pub fn parse_shard(text: &str) -> Result<(usize, usize), DatasetError> {
-    shared::parse_shard(text).map_err(|reason| DatasetError::invalid("--shard", text, reason))
-}
-
-/// Reads a comma-separated list of formats: `parquet`, `mcap` (at least one).
-pub fn parse_formats(text: &str) -> Result<Formats, DatasetError> {
-    let mut formats = Formats {
-        parquet: false,
-        mcap: false,
-    };
-    for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
-        match part.to_ascii_lowercase().as_str() {
-            "parquet" => formats.parquet = true,
-            "mcap" => formats.mcap = true,
-            _ => {
-                return Err(DatasetError::invalid(
-                    "--format",
-                    text,
-                    format!("{part:?} is not a format (expected parquet, mcap)"),
-                ));
-            }
-        }
-    }
-    if !(formats.parquet || formats.mcap) {
-        return Err(DatasetError::invalid(
-            "--format",
-            text,
-            "names no format (expected parquet, mcap or parquet,mcap)".into(),
-        ));
-    }
-    Ok(formats)
-}
-
-/// Reads seeds written `A..B` (B excluded, B > A), as `dataset --seeds` and `eval --seeds`
-/// take them.
-pub fn parse_seeds(text: &str) -> Result<Range<u64>, DatasetError> {
-    let (a, b) = parse_pair("--seeds", text, "..", ("A..B (B excluded)", "A", "B"))?;
-    if b <= a {
-        return Err(DatasetError::invalid(
-            "--seeds",
-            text,
-            "is empty (B is excluded, so B must be greater than A)".into(),
-        ));
-    }
-    Ok(a..b)
 }
 
 // ---------------------------------------------------------------------------------------
@@ -519,7 +466,7 @@ pub struct ScenarioSpec {
     pub source: ScenarioSource,
     /// Duration override, seconds.
     pub duration: Option<f64>,
-    /// Scenario parameters set (`--set`; absent when none).
+    /// Scenario parameters set ([`DatasetOptions::params`]; absent when none).
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub params: BTreeMap<String, f64>,
     /// Most frames per shard.
@@ -897,7 +844,11 @@ fn plan(options: &DatasetOptions, index: usize, load: bool) -> Result<Planned, D
         }
         Source::Scenarios(paths) => {
             let path = paths.get(index).ok_or_else(|| {
-                DatasetError::invalid("--scenarios", &index.to_string(), "no such scenario".into())
+                DatasetError::invalid(
+                    DatasetOption::Scenarios,
+                    &index.to_string(),
+                    "no such scenario".into(),
+                )
             })?;
             let (key, sha, loaded) = if load {
                 let (scenario, text) = crate::defaults::load_scenario(Some(path), &options.params)?;
@@ -1404,60 +1355,6 @@ fn dataset_manifest(
     }
 }
 
-/// The command that makes this dataset (without `--shard`: every shard job makes the
-/// same dataset).
-pub fn command_line(options: &DatasetOptions) -> String {
-    let mut c = String::from("urbanscan dataset");
-    match &options.source {
-        Source::Generator {
-            seeds,
-            blocks,
-            traffic,
-        } => {
-            let _ = write!(
-                c,
-                " --generator city --seeds {}..{} --blocks {}x{} --traffic {traffic}",
-                seeds.start, seeds.end, blocks.0, blocks.1
-            );
-        }
-        Source::Scenarios(paths) => {
-            c.push_str(" --scenarios");
-            for p in paths {
-                let _ = write!(c, " {}", p.display());
-            }
-        }
-    }
-    let out = options
-        .out
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| options.out.display().to_string());
-    let _ = write!(c, " --out {out}");
-    let _ = write!(c, " --frames-per-shard {}", options.frames_per_shard);
-    let formats: Vec<&str> = [
-        (options.formats.parquet, "parquet"),
-        (options.formats.mcap, "mcap"),
-    ]
-    .iter()
-    .filter(|(on, _)| *on)
-    .map(|(_, n)| *n)
-    .collect();
-    let _ = write!(c, " --format {}", formats.join(","));
-    let s = options.split;
-    let _ = write!(
-        c,
-        " --split train={},val={},test={}",
-        s.train, s.val, s.test
-    );
-    if let Some(d) = options.duration {
-        let _ = write!(c, " --duration {d}");
-    }
-    for (key, value) in &options.params {
-        let _ = write!(c, " --set {key}={value}");
-    }
-    c
-}
-
 fn dataset_card(options: &DatasetOptions, m: &DatasetManifest) -> String {
     let mut c = String::new();
     let _ = writeln!(c, "# urbanscan dataset\n");
@@ -1606,13 +1503,10 @@ print(objects.group_by(\"class\").agg(pl.len(), pl.col(\"moving\").mean()).colle
         );
     }
     let _ = writeln!(c, "## Licence\n\n{LICENCE}\n");
-    let _ = writeln!(c, "## Made with\n");
-    let _ = writeln!(c, "```sh\n{}\n```\n", command_line(options));
-    let _ = writeln!(
-        c,
-        "(or the same command as N jobs with `--shard I/N`, I = 0 … N−1, into one directory: \
-         the result is the same, byte for byte.)"
-    );
+    if let Some(made_with) = &options.made_with {
+        let _ = writeln!(c, "## Made with\n");
+        c.push_str(made_with);
+    }
     c
 }
 
@@ -1665,73 +1559,5 @@ mod tests {
             test: 0.0,
         };
         assert_eq!(no_test.assign(0.999_999_999_999), SplitName::Val);
-    }
-
-    #[test]
-    fn parsers_name_the_bad_value() {
-        assert_eq!(
-            parse_split("train=0.7,val=0.2,test=0.1").unwrap(),
-            Split {
-                train: 0.7,
-                val: 0.2,
-                test: 0.1
-            }
-        );
-        for bad in [
-            "train=0.8,val=0.1",
-            "train=x",
-            "train=0.5,bogus=0.5",
-            "",
-            "train=1.5,val=-0.5",
-        ] {
-            let e = parse_split(bad).unwrap_err().to_string();
-            assert!(
-                e.contains("--split") && e.contains(&format!("{bad:?}")),
-                "{e}"
-            );
-        }
-        assert_eq!(parse_shard("1/4").unwrap(), (1, 4));
-        for bad in ["4/4", "1", "a/2", "0/0"] {
-            let e = parse_shard(bad).unwrap_err().to_string();
-            assert!(e.contains(&format!("{bad:?}")), "{e}");
-        }
-        assert_eq!(
-            parse_formats("parquet,mcap").unwrap(),
-            Formats {
-                parquet: true,
-                mcap: true
-            }
-        );
-        assert!(parse_formats("mcap").is_ok_and(|f| !f.parquet && f.mcap));
-        let e = parse_formats("parquet,csv").unwrap_err().to_string();
-        assert!(e.contains("\"csv\""), "{e}");
-        assert!(parse_formats(",").is_err());
-        assert_eq!(parse_seeds("3..5").unwrap(), 3..5);
-        assert!(
-            parse_seeds("5..5")
-                .unwrap_err()
-                .to_string()
-                .contains("\"5..5\"")
-        );
-    }
-
-    #[test]
-    fn the_command_line_names_every_option_but_the_shard() {
-        let mut o = DatasetOptions::new(
-            Source::Generator {
-                seeds: 0..8,
-                blocks: (2, 2),
-                traffic: Traffic::Light,
-            },
-            "/tmp/x/city-ds",
-        );
-        o.shard = Some((1, 2));
-        o.duration = Some(5.0);
-        assert_eq!(
-            command_line(&o),
-            "urbanscan dataset --generator city --seeds 0..8 --blocks 2x2 --traffic light \
-             --out city-ds --frames-per-shard 10000 --format parquet \
-             --split train=0.8,val=0.1,test=0.1 --duration 5"
-        );
     }
 }

@@ -218,47 +218,6 @@ pub struct SweepResults {
     pub missing: Vec<SweepCell>,
 }
 
-/// Parses `start:stop:step` (stop included, within rounding) or a comma list.
-pub fn parse_values(text: &str, what: &str) -> Result<Vec<f64>, String> {
-    let number = |s: &str| -> Result<f64, String> {
-        let v: f64 = s
-            .trim()
-            .parse()
-            .map_err(|_| format!("{what}: `{}` is not a number (in {text:?})", s.trim()))?;
-        if v.is_finite() && v >= 0.0 {
-            Ok(v)
-        } else {
-            Err(format!("{what}: {v} must be finite and >= 0"))
-        }
-    };
-    let values = if text.contains(':') {
-        let parts: Vec<&str> = text.split(':').collect();
-        let [start, stop, step] = parts.as_slice() else {
-            return Err(format!(
-                "{what}: expected start:stop:step (such as 0:100:10), got {text:?}"
-            ));
-        };
-        let (start, stop, step) = (number(start)?, number(stop)?, number(step)?);
-        if step <= 0.0 {
-            return Err(format!("{what}: the step must be positive, got {step}"));
-        }
-        if stop < start {
-            return Err(format!("{what}: stop {stop} is below start {start}"));
-        }
-        let count = ((stop - start) / step + 1e-9).floor() as usize + 1;
-        if count > 10_000 {
-            return Err(format!("{what}: {count} values is too many"));
-        }
-        (0..count).map(|i| start + i as f64 * step).collect()
-    } else {
-        text.split(',').map(number).collect::<Result<Vec<_>, _>>()?
-    };
-    if values.is_empty() {
-        return Err(format!("{what}: no value in {text:?}"));
-    }
-    Ok(values)
-}
-
 /// The grid's cells in row order: (scan rate or none, ego km/h, target km/h).
 fn cells(plan: &SweepPlan) -> Vec<(Option<f64>, f64, f64)> {
     let rates: Vec<Option<f64>> = if plan.scan_rates_hz.is_empty() {
@@ -996,24 +955,6 @@ pub fn write_outputs(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn ranges_include_their_stop() {
-        assert_eq!(parse_values("0:100:10", "x").unwrap().len(), 11);
-        assert_eq!(
-            parse_values("0:60:20", "x").unwrap(),
-            vec![0.0, 20.0, 40.0, 60.0]
-        );
-        assert_eq!(
-            parse_values("75,37.5,18.75", "x").unwrap(),
-            vec![75.0, 37.5, 18.75]
-        );
-        assert_eq!(parse_values("0.1:0.3:0.1", "x").unwrap().len(), 3);
-        assert!(parse_values("0:10", "x").is_err());
-        assert!(parse_values("10:0:1", "x").is_err());
-        assert!(parse_values("0:10:0", "x").is_err());
-        assert!(parse_values("a,b", "x").unwrap_err().contains("`a`"));
-    }
 
     fn row(ego: f64, target: f64, tpr: Option<f64>, reg: Option<f64>) -> SweepRow {
         let figures = SchemeFigures {

@@ -9,7 +9,8 @@ use std::path::{Path, PathBuf};
 
 use common::*;
 use urbanscan::dataset::{
-    self, DatasetError, DatasetOptions, DatasetSummary, Formats, Source, Split, build_dataset,
+    self, DatasetError, DatasetOption, DatasetOptions, DatasetSummary, Formats, Source, Split,
+    build_dataset,
 };
 
 /// Three small generated cities, 5 s each, 64 frames per shard, both formats.
@@ -196,7 +197,10 @@ fn pyarrow_reads_every_shard_and_the_loader_matches_the_card() {
     assert!(moving_seen, "medium traffic moves");
     assert!(stats["returns"]["building"].as_u64().unwrap() > 0);
     assert!(card.contains("CC0-1.0 (synthetic data)"));
-    assert!(card.contains("urbanscan dataset --generator city --seeds 0..3 --blocks 2x2"));
+    assert!(
+        !card.contains("## Made with"),
+        "the command line writes that section, not the library"
+    );
     assert!(card.contains("import polars as pl") && card.contains("import pyarrow.parquet"));
     // The human-readable form runs too.
     let o = std::process::Command::new(python())
@@ -497,7 +501,7 @@ fn bad_options_and_foreign_directories_are_refused() {
         matches!(
             e,
             DatasetError::Invalid {
-                option: "--split",
+                option: DatasetOption::Split,
                 ..
             }
         ),
@@ -571,7 +575,6 @@ fn a_build_killed_after_any_file_resumes_to_the_files_of_an_uninterrupted_run() 
 fn a_killed_cli_run_resumes_to_the_files_of_an_uninterrupted_run() {
     let d = scratch("dataset_kill");
     let reference = d.join("ref").join("ds");
-    build(&small(&reference));
     let args = |out: &Path| -> Vec<String> {
         [
             "dataset",
@@ -598,6 +601,29 @@ fn a_killed_cli_run_resumes_to_the_files_of_an_uninterrupted_run() {
         .map(|s| s.to_string())
         .collect()
     };
+    let o = urbanscan().args(args(&reference)).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let card = std::fs::read_to_string(reference.join("README.md")).unwrap();
+    assert!(
+        card.contains(
+            "## Made with\n\n```sh\nurbanscan dataset --generator city --seeds 0..3 --blocks 2x2 \
+             --traffic medium --out ds --frames-per-shard 64 --format parquet,mcap \
+             --split train=0.8,val=0.1,test=0.1 --duration 5\n```\n"
+        ),
+        "{card}"
+    );
+    // Through the library, the same files but the card's "Made with" section.
+    let library = d.join("lib").join("ds");
+    build(&small(&library));
+    let without = |dir: &Path| {
+        let mut f = files(dir);
+        f.remove("README.md");
+        f
+    };
+    assert!(
+        without(&reference) == without(&library),
+        "the library and the command line make the same files"
+    );
     for (k, after) in [3usize, 20, 25].into_iter().enumerate() {
         let out = d.join(format!("killed-{k}")).join("ds");
         let o = urbanscan()
@@ -910,8 +936,8 @@ fn bags_written_by_mcap_ros2_are_read_back_exactly() {
     assert_eq!(lines.lines().count(), 6);
 }
 
-/// `--set` reaches the scenario files' parameters: recorded in the spec, the card's command
-/// and `manifest.json`; a rerun with the same values keeps the scenario, other values
+/// `--set` reaches the scenario files' parameters: recorded in the spec and
+/// `manifest.json` (the card's command: `src/cli/dataset.rs`); a rerun with the same values keeps the scenario, other values
 /// rebuild it with other scans; an undeclared parameter and `--set` with the generator are
 /// refused before anything is written.
 #[test]
@@ -931,8 +957,6 @@ fn scenario_parameters_are_set_recorded_and_decide_the_files() {
     assert_eq!(m.spec.params.get("ego.speed"), Some(&5.0));
     let scans_at_5 = std::fs::read(out.join(dataset::scans_name(0, 0))).unwrap();
     assert_eq!(manifest(&out)["params"]["ego.speed"], 5.0);
-    let card = std::fs::read_to_string(out.join("README.md")).unwrap();
-    assert!(card.contains("--set ego.speed=5"), "{card}");
 
     let again = build(&options(5.0));
     assert_eq!((again.built, again.skipped), (0, 1), "same values: kept");
@@ -965,7 +989,7 @@ fn scenario_parameters_are_set_recorded_and_decide_the_files() {
         matches!(
             &e,
             DatasetError::Invalid {
-                option: "--set",
+                option: DatasetOption::Params,
                 ..
             }
         ),

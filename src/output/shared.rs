@@ -18,30 +18,6 @@ use super::OutputError;
 /// The suffix of every temporary.
 pub const PARTIAL: &str = ".partial";
 
-/// Reads `I/N` (whole numbers, `I < N`) for `--shard`; the error is the reason, for a
-/// message that names the option and the value.
-pub fn parse_shard(text: &str) -> Result<(usize, usize), String> {
-    let (i, n) = text
-        .trim()
-        .split_once('/')
-        .ok_or_else(|| "expected I/N, such as 0/4".to_owned())?;
-    let i: usize = i
-        .trim()
-        .parse()
-        .map_err(|_| "I is not a whole number".to_owned())?;
-    let n: usize = n
-        .trim()
-        .parse()
-        .map_err(|_| "N is not a whole number".to_owned())?;
-    if n == 0 {
-        return Err("N must be at least 1".to_owned());
-    }
-    if i >= n {
-        return Err("needs I < N (shards are numbered from 0)".to_owned());
-    }
-    Ok((i, n))
-}
-
 /// Whether the job of `shard` (`None`: the only job) does unit `index`.
 pub fn owns(shard: Option<(usize, usize)>, index: usize) -> bool {
     shard.is_none_or(|(i, n)| n > 0 && index % n == i)
@@ -291,21 +267,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn shards_parse_and_partition() {
-        assert_eq!(parse_shard("1/4"), Ok((1, 4)));
-        assert_eq!(parse_shard(" 0 / 1 "), Ok((0, 1)));
-        for (bad, why) in [
-            ("3/2", "I < N"),
-            ("2/2", "I < N"),
-            ("x", "expected I/N"),
-            ("x/2", "I is not"),
-            ("1/y", "N is not"),
-            ("0/0", "at least 1"),
-            ("-1/2", "I is not"),
-        ] {
-            let e = parse_shard(bad).unwrap_err();
-            assert!(e.contains(why), "{bad}: {e}");
-        }
+    fn shards_partition() {
         let n = 3;
         for index in 0..10 {
             let owners = (0..n).filter(|&i| owns(Some((i, n)), index)).count();
