@@ -1,9 +1,13 @@
 //! `urbanscan detect`: the detector on a recorded log.
 
+use std::fs::File;
+use std::io::BufWriter;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
+use urbanscan::recorded::{self, DetectError, DetectOptions, ScanObserver};
+use urbanscan_io::detections::DetectionsWriter;
 
 use super::args::{ConfigArg, Prior};
 use super::{viz_finished, viz_live, viz_notice};
@@ -40,6 +44,27 @@ struct DetectViz {
     save: Option<PathBuf>,
 }
 
+/// Where each scan's result goes: `detections.jsonl` and the rerun recording, if any.
+struct Sinks {
+    writer: DetectionsWriter<BufWriter<File>>,
+    recorder: Option<urbanscan::viz::DetectRecorder>,
+}
+
+impl ScanObserver for Sinks {
+    fn scan(
+        &mut self,
+        index: u64,
+        recorded: &urbanscan_io::RecordedScan,
+        result: &detector::FrameResult,
+    ) -> std::io::Result<()> {
+        self.writer.write(result)?;
+        if let Some(r) = self.recorder.as_mut() {
+            r.log_scan(index, recorded, result);
+        }
+        Ok(())
+    }
+}
+
 pub fn run(args: DetectArgs) -> Result<()> {
     let DetectArgs {
         input,
@@ -60,16 +85,14 @@ pub fn run(args: DetectArgs) -> Result<()> {
     }
     let staging = urbanscan::output::StagingDir::new(out)?;
     let path = staging.path("detections.jsonl");
-    let file = std::fs::File::create(&path)
-        .with_context(|| format!("cannot create {}", path.display()))?;
-    let mut writer = urbanscan_io::detections::DetectionsWriter::new(std::io::BufWriter::new(file));
-    let mut det = detector::Detector::new(cfg.clone());
+    let file = File::create(&path).with_context(|| format!("cannot create {}", path.display()))?;
+    let writer = DetectionsWriter::new(BufWriter::new(file));
     let rrd = match (&viz.save, viz.rerun) {
         (Some(file), _) => Some((file.clone(), file.clone())),
         (None, true) => Some((staging.path("detect.rrd"), out.join("detect.rrd"))),
         (None, false) => None,
     };
-    let mut recorder = match &rrd {
+    let recorder = match &rrd {
         Some((file, shown)) => {
             let sinks = urbanscan::viz::Sinks {
                 file: Some(file.clone()),
@@ -82,35 +105,25 @@ pub fn run(args: DetectArgs) -> Result<()> {
         }
         None => None,
     };
-    let mut accuracy = urbanscan::recorded::RegistrationAccuracy::default();
-    let mut previous_reference = None;
-    let mut scans = 0u64;
-    for rec in reader {
-        let rec = rec?;
-        let result = det.process(&rec.scan);
-        if let (Some(prev), Some(now), Some(reg)) =
-            (previous_reference, rec.reference_pose, &result.registration)
-        {
-            accuracy.add(&prev, &now, &reg.previous_from_current);
+    let options = DetectOptions { detector: cfg };
+    let mut sinks = Sinks { writer, recorder };
+    let outcome = recorded::detect(reader, &options, &mut sinks).map_err(|e| match e {
+        DetectError::Observer(e) => {
+            anyhow::Error::new(e).context(format!("cannot write {}", path.display()))
         }
-        previous_reference = rec.reference_pose;
-        writer
-            .write(&result)
-            .with_context(|| format!("cannot write {}", path.display()))?;
-        if let Some(r) = recorder.as_mut() {
-            r.log_scan(scans, &rec, &result);
-        }
-        scans += 1;
-    }
+        other => other.into(),
+    })?;
+    let Sinks { writer, recorder } = sinks;
     writer
         .into_inner()
         .and_then(|mut w| std::io::Write::flush(&mut w))
         .with_context(|| format!("cannot write {}", path.display()))?;
+    let scans = outcome.scans;
     let summary = urbanscan::recorded::DetectSummary {
         input: input.display().to_string(),
         scans,
-        detector: cfg,
-        registration_vs_reference: accuracy.summary(),
+        detector: options.detector,
+        registration_vs_reference: outcome.registration_vs_reference,
     };
     urbanscan::output::manifest::write_json(&staging.path("manifest.json"), &summary)?;
     if let Some(r) = recorder {
