@@ -1,4 +1,6 @@
-//! Built-in inputs compiled into the binary.
+//! Built-in inputs compiled into the binary, and the one scenario loader every command
+//! uses: [`load_template`] reads a scenario file (or the built-in default) as a template,
+//! [`load_scenario`] also sets its parameters and validates it.
 
 /// The built-in default scenario (`scenarios/default-street.ron`): a busy urban street.
 pub const DEFAULT_SCENARIO: &str = include_str!("../scenarios/default-street.ron");
@@ -12,13 +14,20 @@ use std::path::Path;
 use sim::Scenario;
 use sim::scenario::{ScenarioError, Template};
 
-/// Reads a scenario file (or, for `None`, the built-in default) as a template, sets its
-/// parameters (`overrides`, as from `--set`), parses and validates it: the scenario and
-/// the file's text.
-pub fn load_scenario(
-    path: Option<&Path>,
-    overrides: &BTreeMap<String, f64>,
-) -> Result<(Scenario, String), ScenarioError> {
+/// A scenario file read and parsed as a template (its `$name` parameters not set yet).
+#[derive(Clone, Debug)]
+pub struct ScenarioFile {
+    /// The name in messages: the path, or [`DEFAULT_SCENARIO_NAME`].
+    pub name: String,
+    /// The file's text.
+    pub text: String,
+    /// The parsed template.
+    pub template: Template,
+}
+
+/// Reads a scenario file (or, for `None`, the built-in default) and parses it as a
+/// template.
+pub fn load_template(path: Option<&Path>) -> Result<ScenarioFile, ScenarioError> {
     let (text, name) = match path {
         Some(p) => (sim::scenario::read_text(p)?, p.display().to_string()),
         None => (
@@ -26,6 +35,21 @@ pub fn load_scenario(
             DEFAULT_SCENARIO_NAME.to_string(),
         ),
     };
-    let scenario = Template::parse(&text, &name)?.instantiate(overrides)?;
-    Ok((scenario, text))
+    let template = Template::parse(&text, &name)?;
+    Ok(ScenarioFile {
+        name,
+        text,
+        template,
+    })
+}
+
+/// Reads a scenario file (or, for `None`, the built-in default) as a template, sets its
+/// parameters (`overrides`), parses and validates it: the scenario and the file's text.
+pub fn load_scenario(
+    path: Option<&Path>,
+    overrides: &BTreeMap<String, f64>,
+) -> Result<(Scenario, String), ScenarioError> {
+    let file = load_template(path)?;
+    let scenario = file.template.instantiate(overrides)?;
+    Ok((scenario, file.text))
 }

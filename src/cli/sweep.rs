@@ -85,10 +85,9 @@ pub fn run(args: SweepArgs) -> Result<()> {
             plan.registration_bound_m
         );
     }
-    let name = scenario.display().to_string();
-    let text = sim::scenario::read_text(scenario)?;
     // The template's own seed, with its defaults: the first seed of every cell.
-    let base = sim::scenario::Template::parse(&text, &name)?.instantiate(&plan.overrides)?;
+    let (base, text) = urbanscan::defaults::load_scenario(Some(scenario), &plan.overrides)?;
+    let name = scenario.display().to_string();
     plan.seeds = (0..args.seeds).map(|i| base.seed.wrapping_add(i)).collect();
     let options = run_options(None, &args.duration, &args.config)?;
     urbanscan::output::create_dir_all(out)?;

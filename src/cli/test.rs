@@ -41,8 +41,8 @@ pub fn run(args: TestArgs) -> Result<(), Failure> {
     let mut used = BTreeSet::new();
     for file in &files {
         let name = file.display().to_string();
-        let template = match sim::scenario::Template::load(file) {
-            Ok(t) => t,
+        let template = match urbanscan::defaults::load_template(Some(file)) {
+            Ok(f) => f.template,
             Err(e) => {
                 errors.push(error_text(&e.into()));
                 continue;
