@@ -44,12 +44,60 @@ pub const TARGET_SPEED: &str = "target.speed";
 /// The parameter a scan rate reaches the template through, Hz.
 pub const SCAN_RATE: &str = "sensor.scan_rate";
 
+/// An axis of the sweep grid.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SweepAxis {
+    /// [`SweepPlan::ego_speeds_kmh`], through [`EGO_SPEED`].
+    EgoSpeed,
+    /// [`SweepPlan::target_speeds_kmh`], through [`TARGET_SPEED`].
+    TargetSpeed,
+    /// [`SweepPlan::scan_rates_hz`], through [`SCAN_RATE`].
+    ScanRate,
+}
+
+impl SweepAxis {
+    /// The template parameter the axis's values reach the template through.
+    pub fn param(self) -> &'static str {
+        match self {
+            SweepAxis::EgoSpeed => EGO_SPEED,
+            SweepAxis::TargetSpeed => TARGET_SPEED,
+            SweepAxis::ScanRate => SCAN_RATE,
+        }
+    }
+
+    /// What the axis sweeps, for messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            SweepAxis::EgoSpeed => "the ego speeds",
+            SweepAxis::TargetSpeed => "the target speeds",
+            SweepAxis::ScanRate => "the scan rates",
+        }
+    }
+}
+
+/// The message of [`SweepError::Unswept`] with `axis` naming the axis (a name, or the
+/// option that sets it).
+pub fn unswept_message(template: &str, axis: &str, param: &str) -> String {
+    format!(
+        "{template}: a sweep over {axis} needs the template to declare the parameter \
+         `{param}` in `params` and use it as `${param}` (see scenarios/speed-sweep.ron)"
+    )
+}
+
 /// Why a sweep could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum SweepError {
     /// The template does not fit the sweep.
     #[error("{0}")]
     Template(String),
+    /// The template does not declare, or does not use, the parameter of a swept axis.
+    #[error("{}", unswept_message(template, axis.name(), axis.param()))]
+    Unswept {
+        /// The template's name.
+        template: String,
+        /// The axis.
+        axis: SweepAxis,
+    },
     /// The scenario of a cell is invalid.
     #[error("cell ego {ego} km/h, target {target} km/h{rate}: {source}")]
     Cell {
@@ -238,17 +286,17 @@ fn cells(plan: &SweepPlan) -> Vec<(Option<f64>, f64, f64)> {
 
 /// Checks that the template uses every swept parameter.
 fn check_template(template: &Template, plan: &SweepPlan) -> Result<(), SweepError> {
-    let mut needed = vec![(EGO_SPEED, "--ego-speed"), (TARGET_SPEED, "--target-speed")];
+    let mut needed = vec![SweepAxis::EgoSpeed, SweepAxis::TargetSpeed];
     if !plan.scan_rates_hz.is_empty() {
-        needed.push((SCAN_RATE, "--scan-rate"));
+        needed.push(SweepAxis::ScanRate);
     }
-    for (param, flag) in needed {
+    for axis in needed {
+        let param = axis.param();
         if !template.defaults().contains_key(param) || !template.uses(param) {
-            return Err(SweepError::Template(format!(
-                "{}: a sweep over {flag} needs the template to declare the parameter \
-                 `{param}` in `params` and use it as `${param}` (see scenarios/speed-sweep.ron)",
-                template.name()
-            )));
+            return Err(SweepError::Unswept {
+                template: template.name().to_string(),
+                axis,
+            });
         }
     }
     Ok(())

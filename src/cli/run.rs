@@ -75,11 +75,17 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     let mut expectations = urbanscan::expect::ExpectationObserver::default();
     let mut recorder = match viz.no_rerun {
         true => None,
-        false => Some(urbanscan::viz::RerunObserver::new(
-            &sc.name,
-            &sinks,
-            &options.detector,
-        )?),
+        false => Some(
+            urbanscan::viz::RerunObserver::new(&sc.name, &sinks, &options.detector).map_err(
+                |e| match e {
+                    // The URL came from --connect.
+                    urbanscan::viz::VizError::Url { url, message } => {
+                        anyhow::Error::msg(urbanscan::viz::url_message("--connect", &url, &message))
+                    }
+                    other => other.into(),
+                },
+            )?,
+        ),
     };
     if let Some(r) = &recorder {
         viz_notice(r.live_status(), Some(&out.join("run.rrd")));

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::ProgressStyle;
+use urbanscan::sweep::{SweepAxis, SweepError, unswept_message};
 
 use super::args::{ConfigArg, DurationArg, SetArg, parse_shard_arg, run_options, sweep_values};
 use super::{file_names, progress_bar};
@@ -58,6 +59,21 @@ pub struct SweepArgs {
     out: PathBuf,
 }
 
+/// A library error, a swept axis named by its flag.
+fn flag_error(e: SweepError) -> anyhow::Error {
+    match e {
+        SweepError::Unswept { template, axis } => {
+            let flag = match axis {
+                SweepAxis::EgoSpeed => "--ego-speed",
+                SweepAxis::TargetSpeed => "--target-speed",
+                SweepAxis::ScanRate => "--scan-rate",
+            };
+            anyhow::Error::msg(unswept_message(&template, flag, axis.param()))
+        }
+        other => other.into(),
+    }
+}
+
 pub fn run(args: SweepArgs) -> Result<()> {
     let mut plan = urbanscan::sweep::SweepPlan {
         ego_speeds_kmh: sweep_values(&args.ego_speed, "--ego-speed")?,
@@ -106,11 +122,13 @@ pub fn run(args: SweepArgs) -> Result<()> {
         .num_threads(args.threads.unwrap_or(0))
         .build()
         .context("cannot start the worker threads")?;
-    let result = pool.install(|| {
-        urbanscan::sweep::sweep(&text, &name, &plan, &options, out, shard, &|done, _| {
-            bar.set_position(done)
+    let result = pool
+        .install(|| {
+            urbanscan::sweep::sweep(&text, &name, &plan, &options, out, shard, &|done, _| {
+                bar.set_position(done)
+            })
         })
-    })?;
+        .map_err(flag_error)?;
     bar.finish_and_clear();
     let (results, written) =
         pool.install(|| urbanscan::sweep::write_outputs(out, &result, &plan))?;
@@ -134,4 +152,26 @@ pub fn run(args: SweepArgs) -> Result<()> {
         }
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_unswept_axis_is_named_by_its_flag() {
+        let e = SweepError::Unswept {
+            template: "t.ron".into(),
+            axis: SweepAxis::ScanRate,
+        };
+        assert!(
+            e.to_string().contains("a sweep over the scan rates needs"),
+            "{e}"
+        );
+        assert_eq!(
+            flag_error(e).to_string(),
+            "t.ron: a sweep over --scan-rate needs the template to declare the parameter \
+             `sensor.scan_rate` in `params` and use it as `$sensor.scan_rate` (see scenarios/speed-sweep.ron)"
+        );
+    }
 }

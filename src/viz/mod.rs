@@ -191,7 +191,7 @@ pub enum VizError {
         message: String,
     },
     /// The viewer URL is not a rerun proxy URL.
-    #[error("--connect {url}: {message} (expected e.g. rerun+http://127.0.0.1:9876/proxy)")]
+    #[error("{}", url_message("viewer URL", url, message))]
     Url {
         /// The URL given.
         url: String,
@@ -210,6 +210,12 @@ pub enum VizError {
     /// The data could not be flushed to the file.
     #[error("cannot finish the recording: {0}")]
     Flush(String),
+}
+
+/// The message of [`VizError::Url`] with `what` naming the URL (as the library does, or by
+/// the option that gave it).
+pub fn url_message(what: &str, url: &str, message: &str) -> String {
+    format!("{what} {url}: {message} (expected e.g. rerun+http://127.0.0.1:9876/proxy)")
 }
 
 /// What [`RerunObserver::finish`] reports.
