@@ -1,12 +1,14 @@
 //! `urbanscan test`: run the scenarios that state expectations, in parallel, and report
 //! each expectation with its measured value; JUnit XML for CI systems.
 
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use rayon::prelude::*;
 use serde::Serialize;
 use sim::Scenario;
+use sim::scenario::ScenarioError;
 
 use crate::expect::{Check, ExpectationObserver, evaluate};
 use crate::output::OutputError;
@@ -30,6 +32,63 @@ pub fn scenario_files(paths: &[PathBuf]) -> std::io::Result<Vec<PathBuf>> {
         }
     }
     Ok(files)
+}
+
+/// Why a scenario file of a test run cannot run.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadProblem {
+    /// The file cannot be read or parsed.
+    #[error(transparent)]
+    File(ScenarioError),
+    /// The file parses, but its scenario (with the parameters it declares set) is invalid.
+    #[error(transparent)]
+    Invalid(ScenarioError),
+    /// No scenario declares this parameter.
+    #[error("no scenario declares a parameter `{0}`")]
+    Undeclared(String),
+}
+
+/// Loads every file ([`crate::defaults::load_template`]), each with those of `overrides`
+/// it declares: the scenarios named by their file, or every problem of every file (in
+/// file order), then the parameters no file declares (in key order).
+pub fn load_scenarios(
+    files: &[PathBuf],
+    overrides: &BTreeMap<String, f64>,
+) -> Result<Vec<(String, Scenario)>, Vec<LoadProblem>> {
+    let mut scenarios = Vec::new();
+    let mut problems = Vec::new();
+    let mut used = BTreeSet::new();
+    for file in files {
+        let name = file.display().to_string();
+        let template = match crate::defaults::load_template(Some(file)) {
+            Ok(f) => f.template,
+            Err(e) => {
+                problems.push(LoadProblem::File(e));
+                continue;
+            }
+        };
+        let mine: BTreeMap<String, f64> = overrides
+            .iter()
+            .filter(|(k, _)| template.defaults().contains_key(*k))
+            .map(|(k, v)| (k.clone(), *v))
+            .collect();
+        used.extend(mine.keys().cloned());
+        match template.instantiate(&mine) {
+            Ok(s) => scenarios.push((name, s)),
+            Err(e) => problems.push(LoadProblem::Invalid(e)),
+        }
+    }
+    problems.extend(
+        overrides
+            .keys()
+            .filter(|k| !used.contains(*k))
+            .map(|k| LoadProblem::Undeclared(k.clone())),
+    );
+    if problems.is_empty() {
+        Ok(scenarios)
+    } else {
+        Err(problems)
+    }
 }
 
 /// The outcome of one scenario's expectations.
@@ -242,4 +301,31 @@ pub fn write_atomically(path: &Path, text: &str) -> Result<(), OutputError> {
             }
         },
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parameters_apply_where_declared_and_every_problem_is_reported() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+        let files = [dir.join("speed-sweep.ron"), dir.join("default-street.ron")];
+        let set = BTreeMap::from([("target.speed".to_owned(), 3.0)]);
+        let loaded = load_scenarios(&files, &set).unwrap();
+        assert_eq!(loaded.len(), 2);
+        assert_eq!(loaded[0].0, files[0].display().to_string());
+        assert_eq!(loaded[0].1.params.get("target.speed"), Some(&3.0));
+
+        let missing = dir.join("no-such-file.ron");
+        let set = BTreeMap::from([("nothing.here".to_owned(), 1.0)]);
+        let problems = load_scenarios(&[missing, files[0].clone()], &set).unwrap_err();
+        assert!(
+            matches!(
+                problems.as_slice(),
+                [LoadProblem::File(_), LoadProblem::Undeclared(k)] if k == "nothing.here"
+            ),
+            "{problems:?}"
+        );
+    }
 }

@@ -1,10 +1,10 @@
 //! `urbanscan test`: run the scenarios that state expectations and check them.
 
-use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Args;
+use urbanscan::testing::LoadProblem;
 
 use super::args::ScenarioArgs;
 use super::{Failure, error_text};
@@ -36,37 +36,19 @@ pub fn run(args: TestArgs) -> Result<(), Failure> {
         )));
     }
     // Every file must load before anything runs; `--set` applies where declared.
-    let mut scenarios = Vec::new();
-    let mut errors = Vec::new();
-    let mut used = BTreeSet::new();
-    for file in &files {
-        let name = file.display().to_string();
-        let template = match urbanscan::defaults::load_template(Some(file)) {
-            Ok(f) => f.template,
-            Err(e) => {
-                errors.push(error_text(&e.into()));
-                continue;
-            }
-        };
-        let mine: BTreeMap<String, f64> = overrides
-            .iter()
-            .filter(|(k, _)| template.defaults().contains_key(*k))
-            .map(|(k, v)| (k.clone(), *v))
+    let scenarios = urbanscan::testing::load_scenarios(&files, &overrides).map_err(|problems| {
+        let lines: Vec<String> = problems
+            .into_iter()
+            .map(|p| match p {
+                LoadProblem::File(e) => error_text(&e.into()),
+                LoadProblem::Invalid(e) => e.to_string(),
+                LoadProblem::Undeclared(key) => {
+                    format!("--set {key}: no scenario declares a parameter `{key}`")
+                }
+            })
             .collect();
-        used.extend(mine.keys().cloned());
-        match template.instantiate(&mine) {
-            Ok(s) => scenarios.push((name, s)),
-            Err(e) => errors.push(e.to_string()),
-        }
-    }
-    for key in overrides.keys().filter(|k| !used.contains(*k)) {
-        errors.push(format!(
-            "--set {key}: no scenario declares a parameter `{key}`"
-        ));
-    }
-    if !errors.is_empty() {
-        return Err(Failure::Error(anyhow::anyhow!(errors.join("\n"))));
-    }
+        Failure::Error(anyhow::anyhow!(lines.join("\n")))
+    })?;
     let options = args.scenario_args.run_options()?;
     let mut results = Vec::new();
     for outcome in urbanscan::testing::test_all(&scenarios, &options) {
