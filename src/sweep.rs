@@ -44,12 +44,60 @@ pub const TARGET_SPEED: &str = "target.speed";
 /// The parameter a scan rate reaches the template through, Hz.
 pub const SCAN_RATE: &str = "sensor.scan_rate";
 
+/// An axis of the sweep grid.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SweepAxis {
+    /// [`SweepPlan::ego_speeds_kmh`], through [`EGO_SPEED`].
+    EgoSpeed,
+    /// [`SweepPlan::target_speeds_kmh`], through [`TARGET_SPEED`].
+    TargetSpeed,
+    /// [`SweepPlan::scan_rates_hz`], through [`SCAN_RATE`].
+    ScanRate,
+}
+
+impl SweepAxis {
+    /// The template parameter the axis's values reach the template through.
+    pub fn param(self) -> &'static str {
+        match self {
+            SweepAxis::EgoSpeed => EGO_SPEED,
+            SweepAxis::TargetSpeed => TARGET_SPEED,
+            SweepAxis::ScanRate => SCAN_RATE,
+        }
+    }
+
+    /// What the axis sweeps, for messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            SweepAxis::EgoSpeed => "the ego speeds",
+            SweepAxis::TargetSpeed => "the target speeds",
+            SweepAxis::ScanRate => "the scan rates",
+        }
+    }
+}
+
+/// The message of [`SweepError::Unswept`] with `axis` naming the axis (a name, or the
+/// option that sets it).
+pub fn unswept_message(template: &str, axis: &str, param: &str) -> String {
+    format!(
+        "{template}: a sweep over {axis} needs the template to declare the parameter \
+         `{param}` in `params` and use it as `${param}` (see scenarios/speed-sweep.ron)"
+    )
+}
+
 /// Why a sweep could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum SweepError {
     /// The template does not fit the sweep.
     #[error("{0}")]
     Template(String),
+    /// The template does not declare, or does not use, the parameter of a swept axis.
+    #[error("{}", unswept_message(template, axis.name(), axis.param()))]
+    Unswept {
+        /// The template's name.
+        template: String,
+        /// The axis.
+        axis: SweepAxis,
+    },
     /// The scenario of a cell is invalid.
     #[error("cell ego {ego} km/h, target {target} km/h{rate}: {source}")]
     Cell {
@@ -218,47 +266,6 @@ pub struct SweepResults {
     pub missing: Vec<SweepCell>,
 }
 
-/// Parses `start:stop:step` (stop included, within rounding) or a comma list.
-pub fn parse_values(text: &str, what: &str) -> Result<Vec<f64>, String> {
-    let number = |s: &str| -> Result<f64, String> {
-        let v: f64 = s
-            .trim()
-            .parse()
-            .map_err(|_| format!("{what}: `{}` is not a number (in {text:?})", s.trim()))?;
-        if v.is_finite() && v >= 0.0 {
-            Ok(v)
-        } else {
-            Err(format!("{what}: {v} must be finite and >= 0"))
-        }
-    };
-    let values = if text.contains(':') {
-        let parts: Vec<&str> = text.split(':').collect();
-        let [start, stop, step] = parts.as_slice() else {
-            return Err(format!(
-                "{what}: expected start:stop:step (such as 0:100:10), got {text:?}"
-            ));
-        };
-        let (start, stop, step) = (number(start)?, number(stop)?, number(step)?);
-        if step <= 0.0 {
-            return Err(format!("{what}: the step must be positive, got {step}"));
-        }
-        if stop < start {
-            return Err(format!("{what}: stop {stop} is below start {start}"));
-        }
-        let count = ((stop - start) / step + 1e-9).floor() as usize + 1;
-        if count > 10_000 {
-            return Err(format!("{what}: {count} values is too many"));
-        }
-        (0..count).map(|i| start + i as f64 * step).collect()
-    } else {
-        text.split(',').map(number).collect::<Result<Vec<_>, _>>()?
-    };
-    if values.is_empty() {
-        return Err(format!("{what}: no value in {text:?}"));
-    }
-    Ok(values)
-}
-
 /// The grid's cells in row order: (scan rate or none, ego km/h, target km/h).
 fn cells(plan: &SweepPlan) -> Vec<(Option<f64>, f64, f64)> {
     let rates: Vec<Option<f64>> = if plan.scan_rates_hz.is_empty() {
@@ -279,17 +286,17 @@ fn cells(plan: &SweepPlan) -> Vec<(Option<f64>, f64, f64)> {
 
 /// Checks that the template uses every swept parameter.
 fn check_template(template: &Template, plan: &SweepPlan) -> Result<(), SweepError> {
-    let mut needed = vec![(EGO_SPEED, "--ego-speed"), (TARGET_SPEED, "--target-speed")];
+    let mut needed = vec![SweepAxis::EgoSpeed, SweepAxis::TargetSpeed];
     if !plan.scan_rates_hz.is_empty() {
-        needed.push((SCAN_RATE, "--scan-rate"));
+        needed.push(SweepAxis::ScanRate);
     }
-    for (param, flag) in needed {
+    for axis in needed {
+        let param = axis.param();
         if !template.defaults().contains_key(param) || !template.uses(param) {
-            return Err(SweepError::Template(format!(
-                "{}: a sweep over {flag} needs the template to declare the parameter \
-                 `{param}` in `params` and use it as `${param}` (see scenarios/speed-sweep.ron)",
-                template.name()
-            )));
+            return Err(SweepError::Unswept {
+                template: template.name().to_string(),
+                axis,
+            });
         }
     }
     Ok(())
@@ -996,24 +1003,6 @@ pub fn write_outputs(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn ranges_include_their_stop() {
-        assert_eq!(parse_values("0:100:10", "x").unwrap().len(), 11);
-        assert_eq!(
-            parse_values("0:60:20", "x").unwrap(),
-            vec![0.0, 20.0, 40.0, 60.0]
-        );
-        assert_eq!(
-            parse_values("75,37.5,18.75", "x").unwrap(),
-            vec![75.0, 37.5, 18.75]
-        );
-        assert_eq!(parse_values("0.1:0.3:0.1", "x").unwrap().len(), 3);
-        assert!(parse_values("0:10", "x").is_err());
-        assert!(parse_values("10:0:1", "x").is_err());
-        assert!(parse_values("0:10:0", "x").is_err());
-        assert!(parse_values("a,b", "x").unwrap_err().contains("`a`"));
-    }
 
     fn row(ego: f64, target: f64, tpr: Option<f64>, reg: Option<f64>) -> SweepRow {
         let figures = SchemeFigures {
