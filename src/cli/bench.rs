@@ -58,6 +58,15 @@ pub fn run(args: BenchArgs) -> Result<()> {
             "  whole loop                      {:>10.0} scans/s",
             b.loop_scans_per_s
         );
+        println!("generated 9x9 city (medium traffic), 600 s:");
+        println!(
+            "  simulator (full)                {:>10.0} scans/s",
+            b.city_sim_scans_per_s
+        );
+        println!(
+            "  simulate (Parquet written)      {:>10.0} scans/s",
+            b.simulate_scans_per_s
+        );
     }
     Ok(())
 }
