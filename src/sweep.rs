@@ -227,7 +227,7 @@ pub struct SweepCell {
 }
 
 impl SweepCell {
-    fn of(row: &SweepRow) -> SweepCell {
+    pub(crate) fn of(row: &SweepRow) -> SweepCell {
         SweepCell {
             ego_speed_kmh: row.ego_speed_kmh,
             target_speed_kmh: row.target_speed_kmh,
@@ -582,7 +582,7 @@ pub fn csv(rows: &[SweepRow]) -> String {
 }
 
 /// The distinct scan rates of the cells, in order of appearance.
-fn rates(cells: impl IntoIterator<Item = SweepCell>) -> Vec<f64> {
+pub(crate) fn rates(cells: impl IntoIterator<Item = SweepCell>) -> Vec<f64> {
     let mut out: Vec<f64> = Vec::new();
     for c in cells {
         if !out.contains(&c.scan_rate_hz) {
@@ -697,217 +697,6 @@ pub fn limits(rows: &[SweepRow], missing: &[SweepCell], plan: &SweepPlan) -> Vec
     lines
 }
 
-/// Colour of a value in [0, 1] (dark blue to yellow, viridis-like), or grey for none.
-fn colour(value: Option<f64>) -> String {
-    let Some(v) = value else {
-        return "#d0d0d0".to_string();
-    };
-    let v = v.clamp(0.0, 1.0);
-    let stops = [
-        (0.0, (68.0, 1.0, 84.0)),
-        (0.25, (59.0, 82.0, 139.0)),
-        (0.5, (33.0, 145.0, 140.0)),
-        (0.75, (94.0, 201.0, 98.0)),
-        (1.0, (253.0, 231.0, 37.0)),
-    ];
-    let mut c = stops[4].1;
-    for pair in stops.windows(2) {
-        let (a, b) = (pair[0], pair[1]);
-        if v <= b.0 {
-            let t = (v - a.0) / (b.0 - a.0);
-            c = (
-                a.1.0 + t * (b.1.0 - a.1.0),
-                a.1.1 + t * (b.1.1 - a.1.1),
-                a.1.2 + t * (b.1.2 - a.1.2),
-            );
-            break;
-        }
-    }
-    format!(
-        "#{:02x}{:02x}{:02x}",
-        c.0.round() as u8,
-        c.1.round() as u8,
-        c.2.round() as u8
-    )
-}
-
-/// A heatmap SVG of the cells of `grid`: one panel per scan rate, ego speed across,
-/// target speed up, each cell with a row in `rows` coloured by `value` (scaled by `scale`
-/// into [0, 1]) and labelled, with the boundary between cells that hold (`holds`) and
-/// cells that do not drawn in red; a cell of the grid without a row is hatched and
-/// labelled `missing`.
-pub fn heatmap(
-    title: &str,
-    grid: &[SweepCell],
-    rows: &[SweepRow],
-    value: &dyn Fn(&SweepRow) -> Option<f64>,
-    scale: f64,
-    holds: &dyn Fn(&SweepRow) -> bool,
-) -> String {
-    let rates = rates(grid.iter().copied());
-    let mut egos: Vec<f64> = grid.iter().map(|c| c.ego_speed_kmh).collect();
-    egos.sort_by(f64::total_cmp);
-    egos.dedup();
-    let mut targets: Vec<f64> = grid.iter().map(|c| c.target_speed_kmh).collect();
-    targets.sort_by(f64::total_cmp);
-    targets.dedup();
-    let cell = 44.0;
-    let (left, top, gap) = (70.0, 60.0, 40.0);
-    let panel_w = cell * egos.len() as f64;
-    let panel_h = cell * targets.len() as f64;
-    let width = left + rates.len() as f64 * (panel_w + gap) + 20.0;
-    let any_missing = grid
-        .iter()
-        .any(|c| !rows.iter().any(|r| SweepCell::of(r) == *c));
-    // A second legend line for the missing cells.
-    let legend = if any_missing { 16.0 } else { 0.0 };
-    let height = top + panel_h + 70.0 + legend;
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" viewBox="0 0 {width} {height}" font-family="sans-serif">"#
-    );
-    let _ = writeln!(
-        s,
-        r#"<rect width="{width}" height="{height}" fill="white"/>"#
-    );
-    if any_missing {
-        let _ = writeln!(
-            s,
-            r##"<defs><pattern id="missing" width="8" height="8" patternUnits="userSpaceOnUse" patternTransform="rotate(45)"><rect width="8" height="8" fill="#f2f2f2"/><line x1="0" y1="0" x2="0" y2="8" stroke="#a0a0a0" stroke-width="3"/></pattern></defs>"##
-        );
-    }
-    let _ = writeln!(
-        s,
-        r#"<text x="{}" y="24" font-size="16" text-anchor="middle">{}</text>"#,
-        width / 2.0,
-        title.replace('&', "&amp;").replace('<', "&lt;")
-    );
-    for (p, &rate) in rates.iter().enumerate() {
-        let x0 = left + p as f64 * (panel_w + gap);
-        let _ = writeln!(
-            s,
-            r#"<text x="{}" y="{}" font-size="13" text-anchor="middle">{rate} Hz</text>"#,
-            x0 + panel_w / 2.0,
-            top - 10.0
-        );
-        let find = |e: f64, t: f64| {
-            rows.iter()
-                .find(|r| r.scan_rate_hz == rate && r.ego_speed_kmh == e && r.target_speed_kmh == t)
-        };
-        let in_grid = |e: f64, t: f64| {
-            grid.iter()
-                .any(|c| c.scan_rate_hz == rate && c.ego_speed_kmh == e && c.target_speed_kmh == t)
-        };
-        for (i, &e) in egos.iter().enumerate() {
-            for (j, &t) in targets.iter().enumerate() {
-                let x = x0 + i as f64 * cell;
-                let y = top + (targets.len() - 1 - j) as f64 * cell;
-                let row = find(e, t);
-                if row.is_none() && in_grid(e, t) {
-                    let _ = writeln!(
-                        s,
-                        r#"<rect x="{x}" y="{y}" width="{cell}" height="{cell}" fill="url(#missing)" stroke="white"/>"#
-                    );
-                    let _ = writeln!(
-                        s,
-                        r#"<text x="{}" y="{}" font-size="9" text-anchor="middle" fill="black">missing</text>"#,
-                        x + cell / 2.0,
-                        y + cell / 2.0 + 3.0
-                    );
-                    continue;
-                }
-                let v = row.and_then(value);
-                let _ = writeln!(
-                    s,
-                    r#"<rect x="{x}" y="{y}" width="{cell}" height="{cell}" fill="{}" stroke="white"/>"#,
-                    colour(v.map(|v| v / scale))
-                );
-                let label = v.map_or_else(|| "n/a".to_string(), |v| format!("{v:.2}"));
-                let ink = if v.is_some_and(|v| v / scale > 0.6) {
-                    "black"
-                } else {
-                    "white"
-                };
-                let _ = writeln!(
-                    s,
-                    r#"<text x="{}" y="{}" font-size="10" text-anchor="middle" fill="{ink}">{label}</text>"#,
-                    x + cell / 2.0,
-                    y + cell / 2.0 + 3.0
-                );
-                // Boundary: right and upper neighbours that differ (missing cells have none).
-                let here = row.is_some_and(holds);
-                if let Some(&next) = egos.get(i + 1)
-                    && let Some(neighbour) = find(next, t)
-                    && holds(neighbour) != here
-                {
-                    let _ = writeln!(
-                        s,
-                        r##"<line x1="{0}" y1="{y}" x2="{0}" y2="{1}" stroke="#d62728" stroke-width="3"/>"##,
-                        x + cell,
-                        y + cell
-                    );
-                }
-                if let Some(&up) = targets.get(j + 1)
-                    && let Some(neighbour) = find(e, up)
-                    && holds(neighbour) != here
-                {
-                    let _ = writeln!(
-                        s,
-                        r##"<line x1="{x}" y1="{y}" x2="{}" y2="{y}" stroke="#d62728" stroke-width="3"/>"##,
-                        x + cell
-                    );
-                }
-            }
-        }
-        for (i, &e) in egos.iter().enumerate() {
-            let _ = writeln!(
-                s,
-                r#"<text x="{}" y="{}" font-size="10" text-anchor="middle">{e}</text>"#,
-                x0 + i as f64 * cell + cell / 2.0,
-                top + panel_h + 14.0
-            );
-        }
-        let _ = writeln!(
-            s,
-            r#"<text x="{}" y="{}" font-size="12" text-anchor="middle">ego speed (km/h)</text>"#,
-            x0 + panel_w / 2.0,
-            top + panel_h + 34.0
-        );
-        if p == 0 {
-            for (j, &t) in targets.iter().enumerate() {
-                let _ = writeln!(
-                    s,
-                    r#"<text x="{}" y="{}" font-size="10" text-anchor="end">{t}</text>"#,
-                    x0 - 6.0,
-                    top + (targets.len() - 1 - j) as f64 * cell + cell / 2.0 + 3.0
-                );
-            }
-            let _ = writeln!(
-                s,
-                r#"<text x="18" y="{0}" font-size="12" text-anchor="middle" transform="rotate(-90 18 {0})">target speed (km/h)</text>"#,
-                top + panel_h / 2.0
-            );
-        }
-    }
-    let _ = writeln!(
-        s,
-        r#"<text x="{}" y="{}" font-size="11" text-anchor="middle">red line: boundary between cells that hold and cells that break down</text>"#,
-        width / 2.0,
-        height - 10.0 - legend
-    );
-    if any_missing {
-        let _ = writeln!(
-            s,
-            r#"<text x="{}" y="{}" font-size="11" text-anchor="middle">hatched: cells missing (not run yet)</text>"#,
-            width / 2.0,
-            height - 10.0
-        );
-    }
-    s.push_str("</svg>\n");
-    s
-}
-
 /// The top-level files of a sweep directory, rewritten by every run.
 const TOP_LEVEL: [&str; 6] = [
     "results.csv",
@@ -950,7 +739,7 @@ pub fn write_outputs(
                 ("results.json", json),
                 (
                     "tpr.svg",
-                    heatmap(
+                    crate::plot::heatmap(
                         &format!("Probabilistic TPR (breakdown: TPR < {tpr_bound})"),
                         &cells,
                         &results.rows,
@@ -961,7 +750,7 @@ pub fn write_outputs(
                 ),
                 (
                     "registration.svg",
-                    heatmap(
+                    crate::plot::heatmap(
                         &format!("Registration error p95, m (breakdown: > {reg_bound} m)"),
                         &cells,
                         &results.rows,
@@ -1067,7 +856,7 @@ mod tests {
         let fields: Vec<&str> = text.lines().nth(1).unwrap().split(',').collect();
         assert_eq!(fields[5], "");
         let grid: Vec<SweepCell> = rows.iter().map(SweepCell::of).collect();
-        let svg = heatmap("t", &grid, &rows, &|r| r.probabilistic.tpr, 1.0, &|r| {
+        let svg = crate::plot::heatmap("t", &grid, &rows, &|r| r.probabilistic.tpr, 1.0, &|r| {
             r.detection_holds(&plan)
         });
         assert!(svg.contains("n/a") && svg.contains("#d62728"));
@@ -1084,7 +873,7 @@ mod tests {
             .filter(|c| c.ego_speed_kmh == 50.0)
             .copied()
             .collect();
-        let svg = heatmap("t", &grid, &present, &|r| r.probabilistic.tpr, 1.0, &|r| {
+        let svg = crate::plot::heatmap("t", &grid, &present, &|r| r.probabilistic.tpr, 1.0, &|r| {
             r.detection_holds(&plan)
         });
         assert_eq!(svg.matches(">missing</text>").count(), 3, "{svg}");

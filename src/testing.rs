@@ -12,6 +12,7 @@ use sim::scenario::ScenarioError;
 
 use crate::expect::{Check, ExpectationObserver, evaluate};
 use crate::output::OutputError;
+use crate::plot::xml;
 use crate::report::Report;
 use crate::run::{RunError, RunOptions, run};
 
@@ -192,23 +193,6 @@ pub fn failures(results: &[ScenarioResult]) -> String {
                 "FAIL {}: {} {}: {}\n",
                 result.scenario, check.expectation, check.bound, check.detail
             ));
-        }
-    }
-    out
-}
-
-/// Escapes text for an XML attribute or element.
-fn xml(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&apos;"),
-            c if (c as u32) < 0x20 && !matches!(c, '\n' | '\t' | '\r') => {}
-            c => out.push(c),
         }
     }
     out
