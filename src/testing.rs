@@ -2,7 +2,7 @@
 //! each expectation with its measured value; JUnit XML for CI systems.
 
 use std::collections::{BTreeMap, BTreeSet};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -11,7 +11,6 @@ use sim::Scenario;
 use sim::scenario::ScenarioError;
 
 use crate::expect::{Check, ExpectationObserver, evaluate};
-use crate::output::OutputError;
 use crate::plot::xml;
 use crate::report::Report;
 use crate::run::{RunError, RunOptions, run};
@@ -253,43 +252,14 @@ pub fn junit(results: &[ScenarioResult]) -> String {
     out
 }
 
-/// Writes `text` to `path` whole or not at all (a temporary file beside it, then a
-/// rename). An error names `path`, never the temporary, and why.
-pub fn write_atomically(path: &Path, text: &str) -> Result<(), OutputError> {
-    let name = path
-        .file_name()
-        .map_or_else(|| "junit.xml".into(), |n| n.to_string_lossy().into_owned());
-    let parent = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    if !parent.exists() {
-        return Err(OutputError::Unwritable {
-            path: path.display().to_string(),
-            cause: format!("{} does not exist", parent.display()),
-        });
-    }
-    let temporary = path.with_file_name(format!(".{name}.partial"));
-    crate::output::interrupt::register(&temporary);
-    if let Err(e) = std::fs::write(&temporary, text) {
-        let _ = std::fs::remove_file(&temporary);
-        crate::output::interrupt::unregister(&temporary);
-        return Err(OutputError::unwritable(path, &temporary, &e));
-    }
-    crate::output::interrupt::settle(&temporary, || std::fs::rename(&temporary, path)).map_err(
-        |e| {
-            let _ = std::fs::remove_file(&temporary);
-            OutputError::Io {
-                path: path.display().to_string(),
-                source: e,
-            }
-        },
-    )
-}
+/// Writes a file whole or not at all ([`crate::output::write_atomically`]; here for the
+/// JUnit report's callers).
+pub use crate::output::write_atomically;
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::path::Path;
 
     #[test]
     fn parameters_apply_where_declared_and_every_problem_is_reported() {

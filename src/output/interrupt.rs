@@ -1,6 +1,6 @@
 //! Interruption (SIGINT, SIGTERM): the temporaries being written (the hidden staging
 //! directories of [`super::StagingDir`], the `.partial` files of [`super::shared`] and of
-//! [`crate::testing::write_atomically`]) are registered here while they exist, so that
+//! [`crate::output::write_atomically`]) are registered here while they exist, so that
 //! the binary's signal handler can remove them all before it exits. Finished files stay:
 //! an interrupted dataset or sweep resumes from its cache.
 //!

@@ -12,6 +12,7 @@ pub mod staging;
 
 pub use staging::StagingDir;
 
+use std::io::Write as _;
 use std::path::Path;
 
 /// Why output could not be written.
@@ -120,4 +121,67 @@ fn creation_cause(failed: &Path, e: &std::io::Error) -> String {
         ),
         _ => format!("cannot create anything in {shown}: {e}"),
     }
+}
+
+/// Writes `text` to `path` whole or not at all, and durably: a temporary file beside it
+/// (`.NAME.partial`, removed by [`interrupt`] if the process is interrupted), synced, then
+/// renamed over `path`, and the directory synced. An error names `path`, never the
+/// temporary, and why. The one writer of single files the user names (`generate --out`,
+/// `import-osm --out`, `test --junit`); directories of files use [`StagingDir`] and
+/// [`shared::SharedDir`], which sync the same way.
+///
+/// ```
+/// let dir = std::env::temp_dir().join(format!("urbanscan-doc-{}", std::process::id()));
+/// std::fs::create_dir_all(&dir).unwrap();
+/// let path = dir.join("a.txt");
+/// urbanscan::output::write_atomically(&path, "whole\n").unwrap();
+/// assert_eq!(std::fs::read_to_string(&path).unwrap(), "whole\n");
+/// // A missing directory is an error about the user's path.
+/// let err = urbanscan::output::write_atomically(&dir.join("no/such.txt"), "x").unwrap_err();
+/// assert!(err.to_string().contains("no/such.txt"), "{err}");
+/// std::fs::remove_dir_all(&dir).unwrap();
+/// ```
+pub fn write_atomically(path: &Path, text: &str) -> Result<(), OutputError> {
+    let name = path
+        .file_name()
+        .map_or_else(|| "output".into(), |n| n.to_string_lossy().into_owned());
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if !parent.exists() {
+        return Err(OutputError::Unwritable {
+            path: path.display().to_string(),
+            cause: format!("{} does not exist", parent.display()),
+        });
+    }
+    let temporary = path.with_file_name(format!(".{name}.partial"));
+    interrupt::register(&temporary);
+    let written = std::fs::File::create(&temporary).and_then(|mut file| {
+        file.write_all(text.as_bytes())?;
+        file.sync_all()
+    });
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&temporary);
+        interrupt::unregister(&temporary);
+        return Err(OutputError::unwritable(path, &temporary, &e));
+    }
+    interrupt::settle(&temporary, || std::fs::rename(&temporary, path)).map_err(|e| {
+        let _ = std::fs::remove_file(&temporary);
+        OutputError::Io {
+            path: path.display().to_string(),
+            source: e,
+        }
+    })?;
+    sync_dir(parent).map_err(|e| OutputError::io(parent, e))
+}
+
+/// Makes a rename in `dir` durable (`fsync` of the directory; a no-op where directories
+/// cannot be synced).
+fn sync_dir(dir: &Path) -> std::io::Result<()> {
+    #[cfg(unix)]
+    std::fs::File::open(dir)?.sync_all()?;
+    #[cfg(not(unix))]
+    let _ = dir;
+    Ok(())
 }
