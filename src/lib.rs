@@ -4,6 +4,9 @@
 //! truth ([`score`], [`roc`], [`mot`]) → report ([`report`], [`plot`]). The `urbanscan` binary is
 //! thin glue over these functions.
 
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
+#![warn(missing_docs)]
+
 pub mod bench;
 pub mod convert;
 pub mod dataset;
