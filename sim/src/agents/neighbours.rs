@@ -68,6 +68,11 @@ impl NeighbourGrid {
     pub(crate) fn near(&self, point: [f64; 2], distance: f64, out: &mut Vec<usize>) {
         out.clear();
         let everything = |out: &mut Vec<usize>| out.extend(0..self.len);
+        // A distance that is not a number bounds nothing (the planners' tests keep every
+        // body then).
+        if distance.is_nan() {
+            return everything(out);
+        }
         // Padded far above rounding, so that a body the planners' own tests (with their
         // margins, `surely_beyond`) would keep is never in a cell the query skips.
         let reach = distance.max(0.0) * (1.0 + 1e-6) + 1e-3;
@@ -167,6 +172,8 @@ mod tests {
         grid.near([f64::NAN, 0.0], 1.0, &mut out);
         assert_eq!(out, vec![0, 1, 2]);
         grid.near([0.0, 0.0], f64::INFINITY, &mut out);
+        assert_eq!(out, vec![0, 1, 2]);
+        grid.near([0.0, 0.0], f64::NAN, &mut out);
         assert_eq!(out, vec![0, 1, 2]);
         grid.near([0.0, 0.0], 1e9, &mut out);
         assert_eq!(out, vec![0, 1, 2]);
