@@ -4,7 +4,10 @@
 //! truth ([`score`], [`roc`], [`mot`]) → report ([`report`], [`plot`]). The `urbanscan` binary is
 //! thin glue over these functions.
 
-#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
 #![warn(missing_docs)]
 
 pub mod bench;

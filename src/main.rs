@@ -3,7 +3,10 @@
 //! what happened (0 success, 1 a failed check, 2 invalid input or an error). One module
 //! per command in `cli/`.
 
-#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
 
 use std::process::ExitCode;
 

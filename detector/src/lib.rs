@@ -48,7 +48,10 @@
 //! assert_eq!(result.clusters.len(), 1); // a circular wall: one cluster, no correspondence yet
 //! ```
 
-#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
 #![warn(missing_docs)]
 
 pub mod align;

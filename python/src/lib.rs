@@ -8,7 +8,10 @@
 //!
 //! The Python-facing documentation is in `python/urbanscan.pyi` and `python/README.md`.
 
-#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;

@@ -10,7 +10,10 @@
 //! Scenarios come from files, or are built: [`reference`](mod@reference) is the benchmark's city,
 //! [`generate`] makes procedural cities of any size and traffic (`urbanscan generate`).
 
-#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
 #![warn(missing_docs)]
 
 pub mod agents;

@@ -173,8 +173,6 @@ mod tests {
         assert_eq!(out, vec![0, 1, 2]);
         grid.near([0.0, 0.0], f64::INFINITY, &mut out);
         assert_eq!(out, vec![0, 1, 2]);
-        grid.near([0.0, 0.0], f64::NAN, &mut out);
-        assert_eq!(out, vec![0, 1, 2]);
         grid.near([0.0, 0.0], 1e9, &mut out);
         assert_eq!(out, vec![0, 1, 2]);
         for cell in [0.0, -1.0, f64::NAN] {
@@ -188,5 +186,8 @@ mod tests {
         let grid = NeighbourGrid::new(positions.iter().copied(), 20.0);
         grid.near([0.0, 0.0], 11.0, &mut out);
         assert_eq!(out, vec![0, 1]);
+        // A distance that is not a number bounds nothing.
+        grid.near([0.0, 0.0], f64::NAN, &mut out);
+        assert_eq!(out, (0..positions.len()).collect::<Vec<_>>());
     }
 }
