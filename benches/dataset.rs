@@ -22,8 +22,9 @@ fn env<T: std::str::FromStr>(name: &str, default: T) -> T {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let cities: u64 = env("URBANSCAN_BENCH_CITIES", 8);
     let duration: f64 = env("URBANSCAN_BENCH_DURATION", 60.0);
-    let blocks = sim::generate::parse_blocks(&env("URBANSCAN_BENCH_BLOCKS", "4x4".to_string()))?;
-    let traffic: sim::generate::Traffic = env("URBANSCAN_BENCH_TRAFFIC", "medium".to_string())
+    let blocks =
+        scenegen::generate::parse_blocks(&env("URBANSCAN_BENCH_BLOCKS", "4x4".to_string()))?;
+    let traffic: scenegen::generate::Traffic = env("URBANSCAN_BENCH_TRAFFIC", "medium".to_string())
         .parse()
         .map_err(|e| format!("{e}"))?;
     let root = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("dataset-bench");
@@ -46,7 +47,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .par_iter()
             .map(|&seed| -> Result<u64, String> {
                 let t = Instant::now();
-                let city = sim::generate::generate(&sim::generate::CityOptions {
+                let city = scenegen::generate::generate(&scenegen::generate::CityOptions {
                     seed,
                     blocks,
                     traffic,

@@ -1,5 +1,5 @@
 //! `urbanscan bench`: throughput on the user's machine, one thread per measurement, on the
-//! reference city (`sim::reference::reference_city`: ≥ 400 buildings, ≥ 200 moving agents,
+//! reference city (`scenegen::reference::reference_city`: ≥ 400 buildings, ≥ 200 moving agents,
 //! 361 beams, per-beam timing on), and `urbanscan simulate` end to end on a generated
 //! 9×9 city (`generate --seed 1 --blocks 9x9 --traffic medium`: 284 IDM and social-force
 //! agents), beside the simulator alone on that city.
@@ -53,7 +53,7 @@ pub enum BenchError {
     Sim(#[from] sim::SimError),
     /// The city could not be generated (a bug: its options are fixed).
     #[error(transparent)]
-    Generate(#[from] sim::generate::GenerateError),
+    Generate(#[from] scenegen::generate::GenerateError),
     /// `simulate` failed (writing to the temporary directory).
     #[error(transparent)]
     Simulate(#[from] crate::simulate::SimulateError),
@@ -61,7 +61,7 @@ pub enum BenchError {
 
 /// Runs the reference-city measurements with `scans` scans each, then the city ones.
 pub fn bench(scans: usize) -> Result<BenchFigures, BenchError> {
-    let scenario = sim::reference::reference_city(1);
+    let scenario = scenegen::reference::reference_city(1);
     let options = SimOptions::default();
 
     // Full simulator.
@@ -132,12 +132,12 @@ const CITY_DURATION: f64 = 600.0;
 /// The simulator alone and `simulate` end to end on the generated 9×9 city, scans per
 /// second.
 fn city() -> Result<(f64, f64), BenchError> {
-    let city = sim::generate::generate(&sim::generate::CityOptions {
+    let city = scenegen::generate::generate(&scenegen::generate::CityOptions {
         seed: 1,
         blocks: (9, 9),
-        traffic: sim::generate::Traffic::Medium,
+        traffic: scenegen::generate::Traffic::Medium,
     })?;
-    let text = sim::generate::to_ron(&city);
+    let text = scenegen::generate::to_ron(&city);
     let options = SimOptions {
         seed: None,
         duration: Some(CITY_DURATION),
@@ -178,7 +178,7 @@ pub struct DriveFigures {
 /// Runs the reference city's whole drive (600 s at 37.5 Hz: 22,500 scans) as
 /// `urbanscan run` would, and times it.
 pub fn drive() -> Result<DriveFigures, RunError> {
-    let scenario = sim::reference::reference_city(1);
+    let scenario = scenegen::reference::reference_city(1);
     let start = Instant::now();
     let outcome = crate::run::run(
         &scenario,

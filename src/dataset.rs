@@ -26,9 +26,9 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use rayon::prelude::*;
+use scenegen::generate::{CityOptions, GenerateError, Traffic};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
-use sim::generate::{CityOptions, GenerateError, Traffic};
 use sim::scenario::ScenarioError;
 use sim::{Frame, Scenario, SimError, SimOptions, Simulator};
 
@@ -52,7 +52,7 @@ pub const LICENCE: &str = "CC0-1.0 (synthetic data)";
 /// Where the scenarios come from.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Source {
-    /// One procedurally generated city per seed (`sim::generate`); scenario `i` has seed
+    /// One procedurally generated city per seed (`scenegen::generate`); scenario `i` has seed
     /// `seeds.start + i`.
     Generator {
         /// Seeds, end excluded.
@@ -277,7 +277,7 @@ impl DatasetOptions {
                         "is empty (the end is excluded)".into(),
                     ));
                 }
-                sim::generate::parse_blocks(&format!("{}x{}", blocks.0, blocks.1)).map_err(
+                scenegen::generate::parse_blocks(&format!("{}x{}", blocks.0, blocks.1)).map_err(
                     |e| {
                         DatasetError::invalid(
                             DatasetOption::Blocks,
@@ -830,7 +830,7 @@ fn plan(options: &DatasetOptions, index: usize, load: bool) -> Result<Planned, D
             };
             Ok(Planned {
                 index,
-                split_key: format!("{}#{seed}", sim::generate::scenario_name(&city)),
+                split_key: format!("{}#{seed}", scenegen::generate::scenario_name(&city)),
                 spec: spec_for(
                     options,
                     ScenarioSource::Generator {
@@ -974,7 +974,7 @@ fn build_scenario(
                 traffic,
             } => {
                 let traffic: Traffic = traffic.parse().unwrap_or_default();
-                let scenario = sim::generate::generate(&CityOptions {
+                let scenario = scenegen::generate::generate(&CityOptions {
                     seed: *seed,
                     blocks: *blocks,
                     traffic,
@@ -983,7 +983,7 @@ fn build_scenario(
                     seed: *seed,
                     source,
                 })?;
-                let text = sim::generate::to_ron(&scenario);
+                let text = scenegen::generate::to_ron(&scenario);
                 (scenario, text)
             }
             ScenarioSource::File { path, .. } => {

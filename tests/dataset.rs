@@ -19,7 +19,7 @@ fn small(out: &Path) -> DatasetOptions {
         Source::Generator {
             seeds: 0..3,
             blocks: (2, 2),
-            traffic: sim::generate::Traffic::Medium,
+            traffic: scenegen::generate::Traffic::Medium,
         },
         out,
     );
@@ -38,7 +38,7 @@ fn one_city_bag(out: &Path) -> DatasetOptions {
     options.source = Source::Generator {
         seeds: 7..8,
         blocks: (2, 2),
-        traffic: sim::generate::Traffic::Light,
+        traffic: scenegen::generate::Traffic::Light,
     };
     options.formats = Formats {
         parquet: false,
@@ -220,7 +220,7 @@ fn mcap_decoded_by_mcap_ros2_matches_the_parquet_rows() {
     options.source = Source::Generator {
         seeds: 5..6,
         blocks: (2, 2),
-        traffic: sim::generate::Traffic::Heavy,
+        traffic: scenegen::generate::Traffic::Heavy,
     };
     build(&options);
     let s = scenario_manifest(&out, 0);
@@ -278,10 +278,10 @@ fn the_detector_reads_the_mcap_scans_and_names_missing_topics() {
         .collect::<Result<_, _>>()
         .unwrap();
     // The same scenario simulated in-process.
-    let city = sim::generate::generate(&sim::generate::CityOptions {
+    let city = scenegen::generate::generate(&scenegen::generate::CityOptions {
         seed: 7,
         blocks: (2, 2),
-        traffic: sim::generate::Traffic::Light,
+        traffic: scenegen::generate::Traffic::Light,
     })
     .unwrap();
     let frames: Vec<sim::Frame> = sim::Simulator::new(
@@ -405,7 +405,7 @@ fn shard_jobs_into_one_directory_give_the_unsharded_dataset() {
     options.source = Source::Generator {
         seeds: 10..15,
         blocks: (2, 2),
-        traffic: sim::generate::Traffic::Light,
+        traffic: scenegen::generate::Traffic::Light,
     };
     options.duration = Some(2.0);
     options.frames_per_shard = 40;

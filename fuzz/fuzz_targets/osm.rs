@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use libfuzzer_sys::fuzz_target;
-use sim::osm::{ImportOptions, TrafficLevel, import};
+use scenegen::osm::{ImportOptions, TrafficLevel, import};
 
 #[path = "common/mod.rs"]
 mod common;

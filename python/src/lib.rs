@@ -120,14 +120,14 @@ impl Scenario {
         blocks: (usize, usize),
         traffic: &str,
     ) -> PyResult<Self> {
-        let traffic: sim::generate::Traffic = traffic.parse().map_err(scenario_error)?;
-        let options = sim::generate::CityOptions {
+        let traffic: scenegen::generate::Traffic = traffic.parse().map_err(scenario_error)?;
+        let options = scenegen::generate::CityOptions {
             seed,
             blocks,
             traffic,
         };
         let inner = py
-            .detach(|| sim::generate::generate(&options))
+            .detach(|| scenegen::generate::generate(&options))
             .map_err(scenario_error)?;
         Ok(Scenario { inner, text: None })
     }
@@ -145,7 +145,7 @@ impl Scenario {
         origin: Option<(f64, f64)>,
         parked_cars: bool,
     ) -> PyResult<Self> {
-        let traffic: sim::osm::TrafficLevel = traffic.parse().map_err(scenario_error)?;
+        let traffic: scenegen::osm::TrafficLevel = traffic.parse().map_err(scenario_error)?;
         if let Some(b) = bbox
             && ![b.0, b.1, b.2, b.3].iter().all(|v| v.is_finite())
         {
@@ -160,7 +160,7 @@ impl Scenario {
                 "origin: every number must be finite, got {o:?}"
             )));
         }
-        let options = sim::osm::ImportOptions {
+        let options = scenegen::osm::ImportOptions {
             bbox: bbox.map(|(a, b, c, d)| [a, b, c, d]),
             origin,
             traffic,
@@ -168,11 +168,11 @@ impl Scenario {
             parked_cars,
         };
         let import = py
-            .detach(|| sim::osm::import(&path, &options))
+            .detach(|| scenegen::osm::import(&path, &options))
             .map_err(scenario_error)?;
         let name = import.scenario.name.clone();
         sim::scenario::validate(&import.scenario, &name).map_err(scenario_error)?;
-        let text = sim::osm::to_ron(&import);
+        let text = scenegen::osm::to_ron(&import);
         Ok(Scenario {
             inner: import.scenario,
             text: Some(text),
@@ -184,7 +184,7 @@ impl Scenario {
     #[pyo3(signature = (seed=1))]
     fn reference(py: Python<'_>, seed: u64) -> Self {
         Scenario {
-            inner: py.detach(|| sim::reference::reference_city(seed)),
+            inner: py.detach(|| scenegen::reference::reference_city(seed)),
             text: None,
         }
     }
@@ -194,7 +194,7 @@ impl Scenario {
     fn to_ron(&self) -> String {
         match &self.text {
             Some(text) => text.clone(),
-            None => sim::generate::to_ron(&self.inner),
+            None => scenegen::generate::to_ron(&self.inner),
         }
     }
 

@@ -9,7 +9,7 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use sim::reference::reference_city;
+use scenegen::reference::reference_city;
 use sim::{SimOptions, Simulator};
 
 /// Peak resident set size of this process, kB (`VmHWM`), if the system tells.

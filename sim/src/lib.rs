@@ -7,16 +7,13 @@
 //! (motion over time) → [`sensor`] (the LMS200) → [`truth`] (labels) → a [`Frame`] per
 //! scan, produced by the [`Simulator`].
 //!
-//! Scenarios come from files, or are built: [`reference`](mod@reference) is the benchmark's city,
-//! [`generate`] makes procedural cities of any size and traffic (`urbanscan generate`).
+//! Scenarios come from files, or are built by `urbanscan-scenegen` (the `scenegen`
+//! crate): the benchmark's reference city, procedural cities of any size and traffic
+//! (`urbanscan generate`), OpenStreetMap imports (`urbanscan import-osm`).
 
 pub mod agents;
-mod city;
-pub mod generate;
 pub mod geometry;
-pub mod osm;
 pub mod polygon;
-pub mod reference;
 pub mod scenario;
 pub mod sensor;
 pub mod simulator;

@@ -3,10 +3,10 @@
 
 use std::path::{Path, PathBuf};
 
+use scenegen::reference::reference_city;
 use sim::agents::Trajectory;
 use sim::geometry::Pose2;
 use sim::polygon::{self, Outline};
-use sim::reference::reference_city;
 use sim::scenario::{
     self, Footprint, Furniture, FurnitureKind, LoadError, Parked, Scenario, ScenarioError, Shape,
     SpeedProfile, Stop, ValidationErrors,

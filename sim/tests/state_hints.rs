@@ -2,8 +2,8 @@
 //! reference city's every agent and ego, at scan-like runs of times, and on routes with
 //! stops, zero-length segments, late starts, ends and loops.
 
+use scenegen::reference::reference_city;
 use sim::agents::{BodyState, Trajectory};
-use sim::reference::reference_city;
 use sim::scenario::{Motion, SpeedProfile, Stop};
 
 fn bits(state: BodyState) -> [u64; 6] {

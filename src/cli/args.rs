@@ -192,7 +192,7 @@ pub enum GeneratorKind {
 
 /// `WxH` blocks of a generated city.
 pub fn parse_blocks(text: &str) -> Result<(usize, usize), String> {
-    sim::generate::parse_blocks(text).map_err(|e| e.to_string())
+    scenegen::generate::parse_blocks(text).map_err(|e| e.to_string())
 }
 
 /// The error text of a flag's bad value: `--flag: "value" reason`.

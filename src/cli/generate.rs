@@ -17,7 +17,7 @@ pub struct GenerateArgs {
     blocks: (usize, usize),
     /// Traffic level: none, light, medium or heavy.
     #[arg(long, default_value = "medium")]
-    traffic: sim::generate::Traffic,
+    traffic: scenegen::generate::Traffic,
     /// Output file (standard output when omitted).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -36,20 +36,20 @@ pub fn run(args: GenerateArgs) -> Result<()> {
         osm,
     } = args;
     if let Some(file) = osm {
-        let options = sim::osm::ImportOptions {
+        let options = scenegen::osm::ImportOptions {
             traffic: traffic.to_string().parse()?,
             seed,
             ..Default::default()
         };
         return super::import_osm::import(&file, &options, out.as_deref());
     }
-    let options = sim::generate::CityOptions {
+    let options = scenegen::generate::CityOptions {
         seed,
         blocks,
         traffic,
     };
-    let scenario = sim::generate::generate(&options)?;
-    let text = sim::generate::to_ron(&scenario);
+    let scenario = scenegen::generate::generate(&options)?;
+    let text = scenegen::generate::to_ron(&scenario);
     match out {
         Some(path) => {
             urbanscan::testing::write_atomically(&path, &text)?;

@@ -19,7 +19,7 @@ pub struct ImportOsmArgs {
     origin: Option<String>,
     /// Traffic level: none, light, medium or heavy.
     #[arg(long, default_value = "medium")]
-    traffic: sim::osm::TrafficLevel,
+    traffic: scenegen::osm::TrafficLevel,
     /// Seed of the traffic and parking draws (and the scenario's seed).
     #[arg(long, allow_negative_numbers = true, default_value_t = 0)]
     seed: u64,
@@ -42,7 +42,7 @@ pub fn run(args: ImportOsmArgs) -> Result<()> {
         .as_deref()
         .map(|o| numbers::<2>(o, "--origin", "LAT,LON").map(|[lat, lon]| (lat, lon)))
         .transpose()?;
-    let options = sim::osm::ImportOptions {
+    let options = scenegen::osm::ImportOptions {
         bbox,
         origin,
         traffic: args.traffic,
@@ -53,12 +53,16 @@ pub fn run(args: ImportOsmArgs) -> Result<()> {
 }
 
 /// Imports `file` and writes the scenario to `out` (standard output when `None`).
-pub fn import(file: &Path, options: &sim::osm::ImportOptions, out: Option<&Path>) -> Result<()> {
-    let import = sim::osm::import(file, options)?;
+pub fn import(
+    file: &Path,
+    options: &scenegen::osm::ImportOptions,
+    out: Option<&Path>,
+) -> Result<()> {
+    let import = scenegen::osm::import(file, options)?;
     for warning in &import.warnings {
         eprintln!("warning: {warning}");
     }
-    let text = sim::osm::to_ron(&import);
+    let text = scenegen::osm::to_ron(&import);
     // A scenario the loader would refuse is not written.
     let limit = sim::scenario::MAX_FILE_BYTES;
     if u64::try_from(text.len()).unwrap_or(u64::MAX) > limit {

@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
+use scenegen::osm::{Import, ImportOptions, OsmError, Projection, TrafficLevel, import, to_ron};
 use sim::Vec2;
-use sim::osm::{Import, ImportOptions, OsmError, Projection, TrafficLevel, import, to_ron};
 use sim::scenario::{Footprint, parse_and_validate, validate};
 
 /// Buildings in the file as pyosmium counts them (433 ways + 67 multipolygon relations),
@@ -391,7 +391,7 @@ fn oneway_segments(projection: &Projection) -> Vec<(Vec2, Vec2, usize)> {
                 let tags: BTreeMap<&str, &str> = w.tags().collect();
                 let drivable = tags
                     .get("highway")
-                    .is_some_and(|h| sim::osm::DRIVABLE_HIGHWAYS.contains(h));
+                    .is_some_and(|h| scenegen::osm::DRIVABLE_HIGHWAYS.contains(h));
                 let reverse = match tags.get("oneway") {
                     Some(&"yes" | &"1" | &"true") => Some(false),
                     Some(&"-1" | &"reverse") => Some(true),
@@ -694,7 +694,7 @@ fn a_relation_member_of_an_unknown_type_is_an_error_not_a_panic() {
     assert!(
         !matches!(
             error,
-            sim::osm::OsmError::Read { .. } | sim::osm::OsmError::Malformed { .. }
+            scenegen::osm::OsmError::Read { .. } | scenegen::osm::OsmError::Malformed { .. }
         ),
         "{error}"
     );
@@ -702,7 +702,7 @@ fn a_relation_member_of_an_unknown_type_is_an_error_not_a_panic() {
     std::fs::write(&bad, pbf_with_relation_member_type(7)).unwrap();
     let error = import(&bad, &ImportOptions::default()).unwrap_err();
     assert!(
-        matches!(error, sim::osm::OsmError::Malformed { blob: 0, .. }),
+        matches!(error, scenegen::osm::OsmError::Malformed { blob: 0, .. }),
         "{error}"
     );
     let text = error.to_string();

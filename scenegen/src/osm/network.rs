@@ -15,7 +15,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::Context;
 use super::read::Tags;
-use crate::geometry::Vec2;
+use sim::geometry::Vec2;
 
 /// Width of one traffic lane, metres.
 pub const LANE_WIDTH: f64 = 3.5;
@@ -580,7 +580,7 @@ pub(crate) fn simplify(points: Vec<Vec2>) -> Vec<Vec2> {
             let a = [p1[0] - p0[0], p1[1] - p0[1]];
             let b = [p2[0] - p1[0], p2[1] - p1[1]];
             let dot = a[0] * b[0] + a[1] * b[1];
-            let straight = crate::polygon::distance_to_segment(p1, p0, p2) < 0.005;
+            let straight = sim::polygon::distance_to_segment(p1, p0, p2) < 0.005;
             let short = a[0].hypot(a[1]).min(b[0].hypot(b[1])) < KINK;
             if (dot < 0.0 && short) || straight {
                 out.remove(n - 2);

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use sim::osm::{ImportOptions, TrafficLevel, import, to_ron};
+use scenegen::osm::{ImportOptions, TrafficLevel, import, to_ron};
 
 fn main() -> ExitCode {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");

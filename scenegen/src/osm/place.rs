@@ -11,10 +11,10 @@ use super::buildings::{self, Skip};
 use super::network::{self, Graph, Mode, Network, Walk};
 use super::spatial::{Grid, Outlines, bounds};
 use super::{Context, ImportOptions, ImportStats, OsmError};
-use crate::agents::traffic::start_pose;
-use crate::geometry::{Pose2, Vec2};
-use crate::polygon::Outline;
-use crate::scenario::{
+use sim::agents::traffic::start_pose;
+use sim::geometry::{Pose2, Vec2};
+use sim::polygon::Outline;
+use sim::scenario::{
     Agent, BIKE_SHAPE, Behaviour, Building, CAR_SHAPE, Ego, Footprint, Furniture, FurnitureKind,
     PEDESTRIAN_SHAPE, Parked, Scenario, Shape, SpeedProfile, World,
 };
@@ -128,7 +128,7 @@ impl<'a> Strips<'a> {
             .into_iter()
             .filter_map(|i| {
                 let s = self.net.strips.get(i)?;
-                let d = crate::polygon::distance_to_segment(point, s.a, s.b);
+                let d = sim::polygon::distance_to_segment(point, s.a, s.b);
                 (d < radius + s.half_width).then_some((i, d))
             })
             .collect()

@@ -9,9 +9,9 @@
 
 use super::Context;
 use super::read::MemberKind;
-use crate::geometry::Vec2;
-use crate::polygon;
-use crate::scenario::{Building, Footprint};
+use sim::geometry::Vec2;
+use sim::polygon;
+use sim::scenario::{Building, Footprint};
 
 /// Largest gap between the ends of an open ring that is closed as a repair, metres.
 pub const CLOSE_GAP: f64 = 1.0;

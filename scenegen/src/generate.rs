@@ -32,19 +32,19 @@ use std::str::FromStr;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::agents::Trajectory;
 use crate::city::{
     self, Axis, CROSSING_CLEARANCE, Grid, LotShape, NoParking, PARKING_SPACE, ShapeMix, Street,
     loop_route, offset_right, offset_right_open, street_rectangle,
 };
-use crate::geometry::{Pose2, Vec2};
-use crate::polygon::{self, Outline};
 use crate::reference::{BIKE_OFFSET, EGO_SPEED, LANE_OFFSET, PITCH, WALK_OFFSET};
-use crate::scenario::{
+use sim::agents::Trajectory;
+use sim::geometry::{Pose2, Vec2};
+use sim::polygon::{self, Outline};
+use sim::scenario::{
     Agent, Behaviour, Building, CAR_SHAPE, Ego, Motion, PEDESTRIAN_SHAPE, PhysicsConfig, Scenario,
     Shape, SpeedProfile, Stop, TrafficLight, Trigger, TruthConfig, World,
 };
-use crate::sensor::SensorConfig;
+use sim::sensor::SensorConfig;
 
 /// Most blocks along either axis.
 pub const MAX_BLOCKS: usize = 30;
@@ -250,7 +250,7 @@ pub fn scenario_name(options: &CityOptions) -> String {
 }
 
 /// Scenario text: RON, pretty-printed with four-space indents and `\n` line ends, every
-/// field written out; [`crate::scenario::parse`] reads it back to an equal scenario (every
+/// field written out; [`sim::scenario::parse`] reads it back to an equal scenario (every
 /// number is written in its shortest form that reads back to the same `f64`). The same
 /// scenario always gives the same text.
 ///
@@ -1090,7 +1090,7 @@ fn vehicles(
 ) -> usize {
     let (shape, offset, max_blocks, max_group, class) = match kind {
         VehicleKind::Car => (CAR_SHAPE, LANE_OFFSET, 3, 3, "car"),
-        VehicleKind::Bike => (crate::scenario::BIKE_SHAPE, BIKE_OFFSET, 2, 2, "bike"),
+        VehicleKind::Bike => (sim::scenario::BIKE_SHAPE, BIKE_OFFSET, 2, 2, "bike"),
     };
     let mut made = 0;
     let mut routes = 0;

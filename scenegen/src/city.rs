@@ -16,11 +16,11 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 
-use crate::geometry::{Vec2, wrap_angle};
 use crate::reference::{
     FURNITURE_OFFSET, PARKING_OFFSET, PITCH, SHELTER_OFFSET, STREET_HALF_WIDTH,
 };
-use crate::scenario::{Building, Footprint, Furniture, FurnitureKind, Parked};
+use sim::geometry::{Vec2, wrap_angle};
+use sim::scenario::{Building, Footprint, Furniture, FurnitureKind, Parked};
 
 /// Half the length of the stretch around an intersection kept free of furniture and
 /// parked cars, metres.

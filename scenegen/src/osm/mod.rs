@@ -4,7 +4,7 @@
 //! frame around an origin ([`Projection`]: x east, y north, metres), and builds:
 //!
 //! - **buildings** from every `building=*` way and `type=multipolygon` relation (outer
-//!   rings as [`Footprint::Polygon`](crate::scenario::Footprint::Polygon); see
+//!   rings as [`Footprint::Polygon`](sim::scenario::Footprint::Polygon); see
 //!   [`buildings`](self) for the repairs and what is skipped);
 //! - **street furniture** from nodes: `natural=tree` → tree, `highway=street_lamp`,
 //!   `barrier=bollard` and `highway=traffic_signals` → pole, `amenity=bench` → a
@@ -22,7 +22,7 @@
 //!
 //! No route passes through or within a body's half width of a building (routes are cut
 //! there, with a warning), and furniture or parked cars in an agent's way are removed:
-//! the result passes [`crate::scenario::validate`], which [`import`] checks before
+//! the result passes [`sim::scenario::validate`], which [`import`] checks before
 //! returning. Everything iterates in OSM id order and draws from one seeded generator:
 //! the same file, options and seed give the same scenario, and [`to_ron`] the same text,
 //! byte for byte.
@@ -49,9 +49,9 @@ pub use network::{
 pub use place::EGO_SPEED;
 pub use projection::{Projection, WGS84_A, WGS84_F};
 
-use crate::geometry::Vec2;
-use crate::scenario::{Scenario, ValidationErrors};
 use read::OsmData;
+use sim::geometry::Vec2;
+use sim::scenario::{Scenario, ValidationErrors};
 
 /// The attribution that must accompany data derived from OpenStreetMap.
 pub const ATTRIBUTION: &str =
@@ -375,7 +375,7 @@ pub fn import(path: &Path, options: &ImportOptions) -> Result<Import, OsmError> 
         stats: built.stats,
         source: (file_name, size),
     };
-    crate::scenario::validate(&import.scenario, &path.display().to_string()).map_err(|errors| {
+    sim::scenario::validate(&import.scenario, &path.display().to_string()).map_err(|errors| {
         OsmError::Invalid {
             path: path.to_path_buf(),
             errors,

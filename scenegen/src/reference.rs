@@ -36,12 +36,12 @@ use crate::city::{
     self, Axis, CROSSING_CLEARANCE, Grid, NoParking, ShapeMix, Street, loop_route, offset_right,
     street_rectangle,
 };
-use crate::geometry::{Pose2, Vec2};
-use crate::scenario::{
+use sim::geometry::{Pose2, Vec2};
+use sim::scenario::{
     Agent, Behaviour, Building, Ego, PhysicsConfig, Scenario, SpeedProfile, Stop, TruthConfig,
     World,
 };
-use crate::sensor::SensorConfig;
+use sim::sensor::SensorConfig;
 
 /// Blocks along each axis.
 pub const BLOCKS: usize = 8;

@@ -3,8 +3,8 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use crate::geometry::Vec2;
-use crate::polygon::{self, Outline};
+use sim::geometry::Vec2;
+use sim::polygon::{self, Outline};
 
 /// Side of a grid cell, metres.
 const CELL: f64 = 25.0;

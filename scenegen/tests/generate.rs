@@ -1,14 +1,14 @@
-//! The procedural city generator (`sim::generate`): validity over many seeds, routes that
+//! The procedural city generator (`scenegen::generate`): validity over many seeds, routes that
 //! stay out of buildings (checked here with our own geometry), determinism, the RON round
 //! trip, traffic scaling, traffic-light phases, and the reference city it shares code with.
 
 use std::collections::BTreeMap;
 
+use scenegen::generate::{self, CityOptions, GenerateError, Traffic, to_ron};
+use scenegen::reference::reference_city;
 use sim::agents::Trajectory;
-use sim::generate::{self, CityOptions, GenerateError, Traffic, to_ron};
 use sim::geometry::{Pose2, Vec2};
 use sim::polygon::Outline;
-use sim::reference::reference_city;
 use sim::scenario::{
     self, Agent, Behaviour, Footprint, LightPhase, Scenario, Shape, SpeedProfile, TrafficLight,
     Trigger,
