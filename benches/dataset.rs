@@ -24,7 +24,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let duration: f64 = env("URBANSCAN_BENCH_DURATION", 60.0);
     let blocks =
         scenegen::generate::parse_blocks(&env("URBANSCAN_BENCH_BLOCKS", "4x4".to_string()))?;
-    let traffic: scenegen::generate::Traffic = env("URBANSCAN_BENCH_TRAFFIC", "medium".to_string())
+    let traffic: scenegen::Traffic = env("URBANSCAN_BENCH_TRAFFIC", "medium".to_string())
         .parse()
         .map_err(|e| format!("{e}"))?;
     let root = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("dataset-bench");

@@ -135,9 +135,9 @@ fn city() -> Result<(f64, f64), BenchError> {
     let city = scenegen::generate::generate(&scenegen::generate::CityOptions {
         seed: 1,
         blocks: (9, 9),
-        traffic: scenegen::generate::Traffic::Medium,
+        traffic: scenegen::Traffic::Medium,
     })?;
-    let text = scenegen::generate::to_ron(&city);
+    let text = scenegen::to_ron(&city);
     let options = SimOptions {
         seed: None,
         duration: Some(CITY_DURATION),

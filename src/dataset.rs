@@ -26,7 +26,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use rayon::prelude::*;
-use scenegen::generate::{CityOptions, GenerateError, Traffic};
+use scenegen::Traffic;
+use scenegen::generate::{CityOptions, GenerateError};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use sim::scenario::ScenarioError;
@@ -983,7 +984,7 @@ fn build_scenario(
                     seed: *seed,
                     source,
                 })?;
-                let text = scenegen::generate::to_ron(&scenario);
+                let text = scenegen::to_ron(&scenario);
                 (scenario, text)
             }
             ScenarioSource::File { path, .. } => {

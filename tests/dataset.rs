@@ -19,7 +19,7 @@ fn small(out: &Path) -> DatasetOptions {
         Source::Generator {
             seeds: 0..3,
             blocks: (2, 2),
-            traffic: scenegen::generate::Traffic::Medium,
+            traffic: scenegen::Traffic::Medium,
         },
         out,
     );
@@ -38,7 +38,7 @@ fn one_city_bag(out: &Path) -> DatasetOptions {
     options.source = Source::Generator {
         seeds: 7..8,
         blocks: (2, 2),
-        traffic: scenegen::generate::Traffic::Light,
+        traffic: scenegen::Traffic::Light,
     };
     options.formats = Formats {
         parquet: false,
@@ -220,7 +220,7 @@ fn mcap_decoded_by_mcap_ros2_matches_the_parquet_rows() {
     options.source = Source::Generator {
         seeds: 5..6,
         blocks: (2, 2),
-        traffic: scenegen::generate::Traffic::Heavy,
+        traffic: scenegen::Traffic::Heavy,
     };
     build(&options);
     let s = scenario_manifest(&out, 0);
@@ -281,7 +281,7 @@ fn the_detector_reads_the_mcap_scans_and_names_missing_topics() {
     let city = scenegen::generate::generate(&scenegen::generate::CityOptions {
         seed: 7,
         blocks: (2, 2),
-        traffic: scenegen::generate::Traffic::Light,
+        traffic: scenegen::Traffic::Light,
     })
     .unwrap();
     let frames: Vec<sim::Frame> = sim::Simulator::new(
@@ -405,7 +405,7 @@ fn shard_jobs_into_one_directory_give_the_unsharded_dataset() {
     options.source = Source::Generator {
         seeds: 10..15,
         blocks: (2, 2),
-        traffic: scenegen::generate::Traffic::Light,
+        traffic: scenegen::Traffic::Light,
     };
     options.duration = Some(2.0);
     options.frames_per_shard = 40;

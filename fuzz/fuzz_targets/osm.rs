@@ -6,7 +6,8 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use libfuzzer_sys::fuzz_target;
-use scenegen::osm::{ImportOptions, TrafficLevel, import};
+use scenegen::Traffic;
+use scenegen::osm::{ImportOptions, import};
 
 #[path = "common/mod.rs"]
 mod common;
@@ -22,7 +23,7 @@ fuzz_target!(|data: &[u8]| {
         return;
     }
     let options = ImportOptions {
-        traffic: TrafficLevel::Light,
+        traffic: Traffic::Light,
         ..ImportOptions::default()
     };
     let _ = import(path, &options);

@@ -120,7 +120,7 @@ impl Scenario {
         blocks: (usize, usize),
         traffic: &str,
     ) -> PyResult<Self> {
-        let traffic: scenegen::generate::Traffic = traffic.parse().map_err(scenario_error)?;
+        let traffic: scenegen::Traffic = traffic.parse().map_err(scenario_error)?;
         let options = scenegen::generate::CityOptions {
             seed,
             blocks,
@@ -145,7 +145,7 @@ impl Scenario {
         origin: Option<(f64, f64)>,
         parked_cars: bool,
     ) -> PyResult<Self> {
-        let traffic: scenegen::osm::TrafficLevel = traffic.parse().map_err(scenario_error)?;
+        let traffic: scenegen::Traffic = traffic.parse().map_err(scenario_error)?;
         if let Some(b) = bbox
             && ![b.0, b.1, b.2, b.3].iter().all(|v| v.is_finite())
         {
@@ -172,7 +172,7 @@ impl Scenario {
             .map_err(scenario_error)?;
         let name = import.scenario.name.clone();
         sim::scenario::validate(&import.scenario, &name).map_err(scenario_error)?;
-        let text = scenegen::osm::to_ron(&import);
+        let text = import.to_ron();
         Ok(Scenario {
             inner: import.scenario,
             text: Some(text),
@@ -194,7 +194,7 @@ impl Scenario {
     fn to_ron(&self) -> String {
         match &self.text {
             Some(text) => text.clone(),
-            None => scenegen::generate::to_ron(&self.inner),
+            None => scenegen::to_ron(&self.inner),
         }
     }
 

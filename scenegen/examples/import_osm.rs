@@ -8,7 +8,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use scenegen::osm::{ImportOptions, TrafficLevel, import, to_ron};
+use scenegen::Traffic;
+use scenegen::osm::{ImportOptions, import};
 
 fn main() -> ExitCode {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
@@ -21,8 +22,8 @@ fn main() -> ExitCode {
         .next()
         .map(PathBuf::from)
         .unwrap_or_else(|| root.join("scenarios/helsinki.ron"));
-    let traffic = match args.next().map(|t| t.parse::<TrafficLevel>()) {
-        None => TrafficLevel::Medium,
+    let traffic = match args.next().map(|t| t.parse::<Traffic>()) {
+        None => Traffic::Medium,
         Some(Ok(level)) => level,
         Some(Err(error)) => {
             eprintln!("error: {error}");
@@ -51,7 +52,7 @@ fn main() -> ExitCode {
         }
     };
     let took = started.elapsed();
-    let text = to_ron(&imported);
+    let text = imported.to_ron();
     if let Err(error) = std::fs::write(&output, &text) {
         eprintln!("error: {}: {error}", output.display());
         return ExitCode::FAILURE;

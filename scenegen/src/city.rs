@@ -3,9 +3,12 @@
 //! streets, building lots and their footprints, sidewalk furniture, parking, and the
 //! polyline helpers that put routes into lanes.
 //!
-//! Geometry follows the constants of [`crate::reference`] (x east, y north,
-//! right-hand traffic): street centre lines at multiples of [`PITCH`], blocks between
-//! them, building faces at least [`STREET_HALF_WIDTH`] from a centre line.
+//! It holds the street cross-section both use (x east, y north, right-hand traffic):
+//! street centre lines at multiples of [`PITCH`], blocks between them, lanes, cycling,
+//! parking, furniture and walking lines at fixed offsets from a centre line, building
+//! faces at least [`STREET_HALF_WIDTH`] from it. The reference city re-exports these
+//! constants ([`crate::reference`]). The reference city and the generator import from this
+//! module, and it from neither.
 //!
 //! Every function draws from the caller's generator in a fixed order; the reference
 //! city's output depends on that order, so a change here that adds, removes or reorders
@@ -16,11 +19,29 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 
-use crate::reference::{
-    FURNITURE_OFFSET, PARKING_OFFSET, PITCH, SHELTER_OFFSET, STREET_HALF_WIDTH,
-};
 use sim::geometry::{Vec2, wrap_angle};
 use sim::scenario::{Building, Footprint, Furniture, FurnitureKind, Parked};
+
+// The street cross-section of every generated grid (the reference city re-exports these).
+
+/// Distance between neighbouring street centre lines, metres.
+pub const PITCH: f64 = 90.0;
+/// Distance from a street's centre line to the nearest building face, metres.
+pub const STREET_HALF_WIDTH: f64 = 10.0;
+/// Offset of a traffic lane's centre from the street's centre line, metres.
+pub const LANE_OFFSET: f64 = 1.75;
+/// Offset of the line bicycles ride along, metres.
+pub const BIKE_OFFSET: f64 = 3.1;
+/// Offset of the parking lane's centre, metres.
+pub const PARKING_OFFSET: f64 = 4.75;
+/// Offset of the line of poles, trees and bins, metres.
+pub const FURNITURE_OFFSET: f64 = 6.6;
+/// Offset of the bus shelters' centres, metres.
+pub const SHELTER_OFFSET: f64 = 7.0;
+/// Offset of the line pedestrians walk along, metres.
+pub const WALK_OFFSET: f64 = 8.2;
+/// Speed of the ego, m/s (30 km/h).
+pub const EGO_SPEED: f64 = 30.0 / 3.6;
 
 /// Half the length of the stretch around an intersection kept free of furniture and
 /// parked cars, metres.

@@ -26,17 +26,16 @@
 //! same scenario, and [`to_ron`] the same text, byte for byte.
 
 use std::collections::BTreeMap;
-use std::fmt;
-use std::str::FromStr;
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use crate::Traffic;
 use crate::city::{
-    self, Axis, CROSSING_CLEARANCE, Grid, LotShape, NoParking, PARKING_SPACE, ShapeMix, Street,
-    loop_route, offset_right, offset_right_open, street_rectangle,
+    self, Axis, BIKE_OFFSET, CROSSING_CLEARANCE, EGO_SPEED, Grid, LANE_OFFSET, LotShape, NoParking,
+    PARKING_SPACE, PITCH, ShapeMix, Street, WALK_OFFSET, loop_route, offset_right,
+    offset_right_open, street_rectangle,
 };
-use crate::reference::{BIKE_OFFSET, EGO_SPEED, LANE_OFFSET, PITCH, WALK_OFFSET};
 use sim::agents::Trajectory;
 use sim::geometry::{Pose2, Vec2};
 use sim::polygon::{self, Outline};
@@ -90,94 +89,6 @@ const CROSSER_EGO_MARGIN: f64 = 1.0;
 const EGO_SAMPLE_STEP: f64 = 0.1;
 /// Tries to place one body before giving up on it.
 const PLACEMENT_TRIES: usize = 6;
-
-/// How much moving traffic a generated city has.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum Traffic {
-    /// No agents at all: only the ego moves.
-    None,
-    /// About half a car, a quarter of a bike and one pedestrian per block.
-    Light,
-    /// About one car, half a bike and two pedestrians per block.
-    #[default]
-    Medium,
-    /// About two cars, one bike and four pedestrians per block.
-    Heavy,
-}
-
-impl Traffic {
-    /// Every level, from none to heavy.
-    pub const ALL: [Traffic; 4] = [
-        Traffic::None,
-        Traffic::Light,
-        Traffic::Medium,
-        Traffic::Heavy,
-    ];
-
-    /// The level's name as written on the command line: `none`, `light`, `medium` or
-    /// `heavy`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Traffic::None => "none",
-            Traffic::Light => "light",
-            Traffic::Medium => "medium",
-            Traffic::Heavy => "heavy",
-        }
-    }
-
-    /// Moving cars per block.
-    pub fn cars_per_block(self) -> f64 {
-        match self {
-            Traffic::None => 0.0,
-            Traffic::Light => 0.5,
-            Traffic::Medium => 1.0,
-            Traffic::Heavy => 2.0,
-        }
-    }
-
-    /// Moving bikes per block.
-    pub fn bikes_per_block(self) -> f64 {
-        0.5 * self.cars_per_block()
-    }
-
-    /// Pedestrians per block (the mid-block crossers among them).
-    pub fn pedestrians_per_block(self) -> f64 {
-        match self {
-            Traffic::None => 0.0,
-            Traffic::Light => 1.0,
-            Traffic::Medium => 2.0,
-            Traffic::Heavy => 4.0,
-        }
-    }
-}
-
-impl fmt::Display for Traffic {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-/// A traffic level that is not one of `none`, `light`, `medium`, `heavy`.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("unknown traffic level {value:?}: expected one of none, light, medium, heavy")]
-pub struct ParseTrafficError {
-    /// What was given.
-    pub value: String,
-}
-
-impl FromStr for Traffic {
-    type Err = ParseTrafficError;
-
-    /// Parses `none`, `light`, `medium` or `heavy` (ASCII case ignored).
-    fn from_str(text: &str) -> Result<Traffic, ParseTrafficError> {
-        Traffic::ALL
-            .into_iter()
-            .find(|level| level.name().eq_ignore_ascii_case(text.trim()))
-            .ok_or_else(|| ParseTrafficError {
-                value: text.to_string(),
-            })
-    }
-}
 
 /// What to generate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -247,28 +158,6 @@ fn check_blocks((width, height): (usize, usize)) -> Result<(), GenerateError> {
 pub fn scenario_name(options: &CityOptions) -> String {
     let (width, height) = options.blocks;
     format!("city-{}-{width}x{height}-{}", options.seed, options.traffic)
-}
-
-/// Scenario text: RON, pretty-printed with four-space indents and `\n` line ends, every
-/// field written out; [`sim::scenario::parse`] reads it back to an equal scenario (every
-/// number is written in its shortest form that reads back to the same `f64`). The same
-/// scenario always gives the same text.
-///
-/// Serialising a [`Scenario`] cannot fail (plain data with string map keys); should the
-/// RON serialiser ever report an error, the text is a RON comment naming it, which does
-/// not parse as a scenario.
-pub fn to_ron(scenario: &Scenario) -> String {
-    let config = ron::ser::PrettyConfig::new()
-        .new_line("\n".to_string())
-        .indentor("    ".to_string())
-        .struct_names(false);
-    match ron::ser::to_string_pretty(scenario, config) {
-        Ok(mut text) => {
-            text.push('\n');
-            text
-        }
-        Err(error) => format!("// the scenario could not be written as RON: {error}\n"),
-    }
 }
 
 /// Generates the city described by `options` (see the module documentation); fails only
@@ -1321,19 +1210,6 @@ fn plural(count: usize, one: &str, many: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn traffic_levels_parse_and_display() {
-        for level in Traffic::ALL {
-            assert_eq!(level.to_string().parse::<Traffic>(), Ok(level));
-        }
-        assert_eq!("Heavy".parse::<Traffic>(), Ok(Traffic::Heavy));
-        let error = "busy".parse::<Traffic>().unwrap_err();
-        assert_eq!(
-            error.to_string(),
-            "unknown traffic level \"busy\": expected one of none, light, medium, heavy"
-        );
-    }
 
     #[test]
     fn blocks_parse_and_are_bounded() {

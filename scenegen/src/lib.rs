@@ -3,15 +3,21 @@
 //! Scenarios built rather than written by hand, for the simulator (`urbanscan-sim`):
 //!
 //! - [`reference`](mod@reference): the benchmark's reference city (`urbanscan bench`);
-//! - [`generate`]: procedural street-grid cities of any size and traffic
+//! - [`generate`](mod@generate): procedural street-grid cities of any size and traffic
 //!   (`urbanscan generate`);
 //! - [`osm`]: OpenStreetMap extracts imported as scenarios (`urbanscan import-osm`).
 //!
-//! The generator and the reference city share one street-grid layout (`city`, private);
-//! [`Traffic`] is the traffic level of both the generator and the import; [`ron`] is the
-//! one writer of scenario files.
+//! The generator and the reference city share one street-grid layout (the private
+//! `city` module, which imports from neither); [`Traffic`] is the traffic level of both
+//! the generator and the import; [`ron_file`] is the one writer of scenario files
+//! ([`to_ron`], and the import's file with its header, [`osm::Import::to_ron`]).
 
 mod city;
 pub mod generate;
 pub mod osm;
 pub mod reference;
+pub mod ron_file;
+mod traffic;
+
+pub use ron_file::to_ron;
+pub use traffic::{ParseTrafficError, Traffic};

@@ -36,6 +36,10 @@ use crate::city::{
     self, Axis, CROSSING_CLEARANCE, Grid, NoParking, ShapeMix, Street, loop_route, offset_right,
     street_rectangle,
 };
+pub use crate::city::{
+    BIKE_OFFSET, EGO_SPEED, FURNITURE_OFFSET, LANE_OFFSET, PARKING_OFFSET, PITCH, SHELTER_OFFSET,
+    STREET_HALF_WIDTH, WALK_OFFSET,
+};
 use sim::geometry::{Pose2, Vec2};
 use sim::scenario::{
     Agent, Behaviour, Building, Ego, PhysicsConfig, Scenario, SpeedProfile, Stop, TruthConfig,
@@ -45,24 +49,6 @@ use sim::sensor::SensorConfig;
 
 /// Blocks along each axis.
 pub const BLOCKS: usize = 8;
-/// Distance between neighbouring street centre lines, metres.
-pub const PITCH: f64 = 90.0;
-/// Distance from a street's centre line to the nearest building face, metres.
-pub const STREET_HALF_WIDTH: f64 = 10.0;
-/// Offset of a traffic lane's centre from the street's centre line, metres.
-pub const LANE_OFFSET: f64 = 1.75;
-/// Offset of the line bicycles ride along, metres.
-pub const BIKE_OFFSET: f64 = 3.1;
-/// Offset of the parking lane's centre, metres.
-pub const PARKING_OFFSET: f64 = 4.75;
-/// Offset of the line of poles, trees and bins, metres.
-pub const FURNITURE_OFFSET: f64 = 6.6;
-/// Offset of the bus shelters' centres, metres.
-pub const SHELTER_OFFSET: f64 = 7.0;
-/// Offset of the line pedestrians walk along, metres.
-pub const WALK_OFFSET: f64 = 8.2;
-/// Speed of the ego, m/s (30 km/h).
-pub const EGO_SPEED: f64 = 30.0 / 3.6;
 /// Simulated duration, seconds.
 pub const DURATION: f64 = 600.0;
 

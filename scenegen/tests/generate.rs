@@ -4,8 +4,9 @@
 
 use std::collections::BTreeMap;
 
-use scenegen::generate::{self, CityOptions, GenerateError, Traffic, to_ron};
+use scenegen::generate::{self, CityOptions, GenerateError};
 use scenegen::reference::reference_city;
+use scenegen::{Traffic, to_ron};
 use sim::agents::Trajectory;
 use sim::geometry::{Pose2, Vec2};
 use sim::polygon::Outline;

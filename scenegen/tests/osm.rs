@@ -8,7 +8,8 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-use scenegen::osm::{Import, ImportOptions, OsmError, Projection, TrafficLevel, import, to_ron};
+use scenegen::Traffic;
+use scenegen::osm::{Import, ImportOptions, OsmError, Projection, import};
 use sim::Vec2;
 use sim::scenario::{Footprint, parse_and_validate, validate};
 
@@ -29,7 +30,7 @@ fn data() -> PathBuf {
 
 fn options(seed: u64) -> ImportOptions {
     ImportOptions {
-        traffic: TrafficLevel::Medium,
+        traffic: Traffic::Medium,
         seed,
         ..ImportOptions::default()
     }
@@ -472,10 +473,10 @@ fn cars_drive_one_way_streets_one_way() {
 
 #[test]
 fn same_file_and_seed_give_the_same_text_which_parses_back() {
-    let first = to_ron(helsinki());
-    let again = to_ron(&import(&data(), &options(1)).expect("imports"));
+    let first = helsinki().to_ron();
+    let again = import(&data(), &options(1)).expect("imports").to_ron();
     assert!(first == again, "two imports with seed 1 differ");
-    let other = to_ron(&import(&data(), &options(2)).expect("imports"));
+    let other = import(&data(), &options(2)).expect("imports").to_ron();
     assert_ne!(first, other, "seed 2 gives the same scenario as seed 1");
     let parsed = parse_and_validate(&first, "helsinki.ron").unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(parsed, helsinki().scenario);
@@ -505,7 +506,7 @@ fn the_shipped_helsinki_scenario_is_current() {
     let shipped = std::fs::read_to_string(root().join("scenarios/helsinki.ron"))
         .expect("scenarios/helsinki.ron exists");
     assert!(
-        shipped == to_ron(helsinki()),
+        shipped == helsinki().to_ron(),
         "scenarios/helsinki.ron is stale: run `cargo run --release -p urbanscan-sim --example import_osm`"
     );
 }
@@ -516,7 +517,7 @@ fn a_bbox_keeps_what_is_inside_and_counts_the_rest() {
     let bbox = [24.9352, 60.1642, 24.9443, 60.1716];
     let options = ImportOptions {
         bbox: Some(bbox),
-        traffic: TrafficLevel::Light,
+        traffic: Traffic::Light,
         seed: 3,
         ..ImportOptions::default()
     };
@@ -554,12 +555,12 @@ fn a_bbox_keeps_what_is_inside_and_counts_the_rest() {
 
 #[test]
 fn options_and_errors_are_clear() {
-    assert_eq!("heavy".parse::<TrafficLevel>(), Ok(TrafficLevel::Heavy));
-    assert_eq!(" None ".parse::<TrafficLevel>(), Ok(TrafficLevel::None));
-    let error = "busy".parse::<TrafficLevel>().unwrap_err().to_string();
+    assert_eq!("heavy".parse::<Traffic>(), Ok(Traffic::Heavy));
+    assert_eq!(" None ".parse::<Traffic>(), Ok(Traffic::None));
+    let error = "busy".parse::<Traffic>().unwrap_err().to_string();
     assert_eq!(
         error,
-        "unknown traffic level \"busy\": expected none, light, medium or heavy"
+        "unknown traffic level \"busy\": expected one of none, light, medium, heavy"
     );
     let missing = root().join("assets/no-such-file.osm.pbf");
     let error = import(&missing, &ImportOptions::default())
@@ -594,7 +595,7 @@ fn options_and_errors_are_clear() {
     let quiet = import(
         &data(),
         &ImportOptions {
-            traffic: TrafficLevel::None,
+            traffic: Traffic::None,
             parked_cars: false,
             ..ImportOptions::default()
         },
@@ -730,7 +731,7 @@ fn an_extract_spanning_more_than_a_city_is_refused_with_its_extent() {
         let result = import(
             &path,
             &ImportOptions {
-                traffic: TrafficLevel::Light,
+                traffic: Traffic::Light,
                 seed: 1,
                 ..ImportOptions::default()
             },

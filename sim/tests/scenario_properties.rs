@@ -1,4 +1,4 @@
-//! Property: a scenario written as RON (`scenegen::generate::to_ron`, as `generate` and
+//! Property: a scenario written as RON (`scenegen::to_ron`, as `generate` and
 //! `import-osm` write it) and read back is the same scenario, and writes the same text
 //! again. Scenarios built from the small street with arbitrary names and descriptions
 //! (any Unicode, quotes and escapes included), finite numbers of any magnitude (zero of
@@ -139,11 +139,11 @@ proptest! {
         scenario.agents = agents;
         scenario.world.buildings = buildings;
         scenario.params = params.into_iter().collect::<BTreeMap<_, _>>();
-        let text = scenegen::generate::to_ron(&scenario);
+        let text = scenegen::to_ron(&scenario);
         let back = parse(&text, "written.ron");
         prop_assert!(back.is_ok(), "{:?}\n{text}", back.err());
         let back = back.unwrap();
         prop_assert_eq!(&back, &scenario);
-        prop_assert_eq!(scenegen::generate::to_ron(&back), text);
+        prop_assert_eq!(scenegen::to_ron(&back), text);
     }
 }

@@ -195,6 +195,18 @@ pub fn parse_blocks(text: &str) -> Result<(usize, usize), String> {
     scenegen::generate::parse_blocks(text).map_err(|e| e.to_string())
 }
 
+/// `import-osm --traffic`: a traffic level, refused in the words `import-osm` has always
+/// used (those of the import's own level type before the generator's and the import's
+/// were made one, [`scenegen::Traffic`], whose error `generate --traffic` prints).
+pub fn parse_import_traffic(text: &str) -> Result<scenegen::Traffic, String> {
+    text.parse().map_err(|error: scenegen::ParseTrafficError| {
+        format!(
+            "unknown traffic level {:?}: expected none, light, medium or heavy",
+            error.value
+        )
+    })
+}
+
 /// The error text of a flag's bad value: `--flag: "value" reason`.
 fn invalid(flag: &str, value: &str, reason: impl std::fmt::Display) -> String {
     format!("{flag}: {value:?} {reason}")

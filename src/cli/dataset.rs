@@ -32,7 +32,7 @@ pub struct DatasetArgs {
     blocks: (usize, usize),
     /// Traffic level, with --generator: none, light, medium or heavy.
     #[arg(long, default_value = "medium")]
-    traffic: scenegen::generate::Traffic,
+    traffic: scenegen::Traffic,
     /// Scenario files (instead of --generator), each with its own seed.
     #[arg(long, num_args = 1.., required_unless_present = "generator")]
     scenarios: Vec<PathBuf>,
@@ -213,7 +213,7 @@ mod tests {
             Source::Generator {
                 seeds: 0..8,
                 blocks: (2, 2),
-                traffic: scenegen::generate::Traffic::Light,
+                traffic: scenegen::Traffic::Light,
             },
             "/tmp/x/city-ds",
         );

@@ -17,7 +17,7 @@ pub struct GenerateArgs {
     blocks: (usize, usize),
     /// Traffic level: none, light, medium or heavy.
     #[arg(long, default_value = "medium")]
-    traffic: scenegen::generate::Traffic,
+    traffic: scenegen::Traffic,
     /// Output file (standard output when omitted).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -37,7 +37,7 @@ pub fn run(args: GenerateArgs) -> Result<()> {
     } = args;
     if let Some(file) = osm {
         let options = scenegen::osm::ImportOptions {
-            traffic: traffic.to_string().parse()?,
+            traffic,
             seed,
             ..Default::default()
         };
@@ -49,7 +49,7 @@ pub fn run(args: GenerateArgs) -> Result<()> {
         traffic,
     };
     let scenario = scenegen::generate::generate(&options)?;
-    let text = scenegen::generate::to_ron(&scenario);
+    let text = scenegen::to_ron(&scenario);
     match out {
         Some(path) => {
             urbanscan::testing::write_atomically(&path, &text)?;

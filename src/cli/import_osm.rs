@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Result, bail};
 use clap::Args;
 
-use super::args::numbers;
+use super::args::{numbers, parse_import_traffic};
 
 #[derive(Args)]
 pub struct ImportOsmArgs {
@@ -18,8 +18,8 @@ pub struct ImportOsmArgs {
     #[arg(long)]
     origin: Option<String>,
     /// Traffic level: none, light, medium or heavy.
-    #[arg(long, default_value = "medium")]
-    traffic: scenegen::osm::TrafficLevel,
+    #[arg(long, default_value = "medium", value_parser = parse_import_traffic)]
+    traffic: scenegen::Traffic,
     /// Seed of the traffic and parking draws (and the scenario's seed).
     #[arg(long, allow_negative_numbers = true, default_value_t = 0)]
     seed: u64,
@@ -62,7 +62,7 @@ pub fn import(
     for warning in &import.warnings {
         eprintln!("warning: {warning}");
     }
-    let text = scenegen::osm::to_ron(&import);
+    let text = import.to_ron();
     // A scenario the loader would refuse is not written.
     let limit = sim::scenario::MAX_FILE_BYTES;
     if u64::try_from(text.len()).unwrap_or(u64::MAX) > limit {

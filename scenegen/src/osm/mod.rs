@@ -13,7 +13,7 @@
 //!   right edge, anything else in a lane, on a path, inside a building or overlapping
 //!   other furniture is skipped;
 //! - the **street network** (drivable `highway=*`, cycleways, footways; `oneway`,
-//!   `lanes`, right-hand traffic) and, scaled by [`TrafficLevel`] and drawn from a
+//!   `lanes`, right-hand traffic) and, scaled by [`Traffic`](crate::Traffic) and drawn from a
 //!   `ChaCha8Rng` seeded with [`ImportOptions::seed`], **traffic**: IDM cars in their
 //!   lanes, IDM bikes on cycleways, social-force pedestrians on footways (crossing roads
 //!   where OSM maps crossings), each on a random route through several connected ways
@@ -24,11 +24,11 @@
 //! there, with a warning), and furniture or parked cars in an agent's way are removed:
 //! the result passes [`sim::scenario::validate`], which [`import`] checks before
 //! returning. Everything iterates in OSM id order and draws from one seeded generator:
-//! the same file, options and seed give the same scenario, and [`to_ron`] the same text,
+//! the same file, options and seed give the same scenario, and [`Import::to_ron`] the same text,
 //! byte for byte.
 //!
 //! Map data © OpenStreetMap contributors, available under the Open Database License
-//! (ODbL) 1.0: [`ATTRIBUTION`] must go with any scenario made from it; [`to_ron`] writes it
+//! (ODbL) 1.0: [`ATTRIBUTION`] must go with any scenario made from it; [`Import::to_ron`] writes it
 //! into the file's header.
 
 mod buildings;
@@ -38,9 +38,7 @@ mod projection;
 mod read;
 mod spatial;
 
-use std::fmt;
 use std::path::{Path, PathBuf};
-use std::str::FromStr;
 
 pub use network::{
     BIKE_OFFSET, CYCLABLE as CYCLABLE_HIGHWAYS, DRIVABLE as DRIVABLE_HIGHWAYS, LANE_WIDTH,
@@ -49,6 +47,8 @@ pub use network::{
 pub use place::EGO_SPEED;
 pub use projection::{Projection, WGS84_A, WGS84_F};
 
+use crate::Traffic;
+use crate::ron_file::{self, Layout};
 use read::OsmData;
 use sim::geometry::Vec2;
 use sim::scenario::{Scenario, ValidationErrors};
@@ -56,73 +56,6 @@ use sim::scenario::{Scenario, ValidationErrors};
 /// The attribution that must accompany data derived from OpenStreetMap.
 pub const ATTRIBUTION: &str =
     "© OpenStreetMap contributors, ODbL 1.0 (https://www.openstreetmap.org/copyright)";
-
-/// How much moving traffic to generate.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum TrafficLevel {
-    /// No moving road users besides the ego.
-    None,
-    /// A few: 10 cars, 4 bikes, 15 pedestrians.
-    Light,
-    /// 30 cars, 10 bikes, 40 pedestrians.
-    #[default]
-    Medium,
-    /// 60 cars, 20 bikes, 80 pedestrians.
-    Heavy,
-}
-
-impl TrafficLevel {
-    /// Every level, in increasing order.
-    pub const ALL: [TrafficLevel; 4] = [
-        TrafficLevel::None,
-        TrafficLevel::Light,
-        TrafficLevel::Medium,
-        TrafficLevel::Heavy,
-    ];
-
-    /// How many (cars, bikes, pedestrians) the level asks for (fewer are placed when the
-    /// network has no room for them; the import then warns).
-    pub fn counts(self) -> (usize, usize, usize) {
-        match self {
-            TrafficLevel::None => (0, 0, 0),
-            TrafficLevel::Light => (10, 4, 15),
-            TrafficLevel::Medium => (30, 10, 40),
-            TrafficLevel::Heavy => (60, 20, 80),
-        }
-    }
-
-    /// Its name as written on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            TrafficLevel::None => "none",
-            TrafficLevel::Light => "light",
-            TrafficLevel::Medium => "medium",
-            TrafficLevel::Heavy => "heavy",
-        }
-    }
-}
-
-impl fmt::Display for TrafficLevel {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-/// A traffic level name that is not one of `none`, `light`, `medium`, `heavy`.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("unknown traffic level {0:?}: expected none, light, medium or heavy")]
-pub struct ParseTrafficLevelError(pub String);
-
-impl FromStr for TrafficLevel {
-    type Err = ParseTrafficLevelError;
-
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        TrafficLevel::ALL
-            .into_iter()
-            .find(|level| level.name().eq_ignore_ascii_case(s.trim()))
-            .ok_or_else(|| ParseTrafficLevelError(s.to_string()))
-    }
-}
 
 /// What to import and how.
 #[derive(Clone, Debug, PartialEq)]
@@ -134,7 +67,7 @@ pub struct ImportOptions {
     /// else of the file header's bounds, else of the nodes' bounds.
     pub origin: Option<(f64, f64)>,
     /// How much moving traffic.
-    pub traffic: TrafficLevel,
+    pub traffic: Traffic,
     /// Seed of every random draw (routes, speeds, parking); also the scenario's seed.
     pub seed: u64,
     /// Whether to park cars along residential streets.
@@ -146,7 +79,7 @@ impl Default for ImportOptions {
         ImportOptions {
             bbox: None,
             origin: None,
-            traffic: TrafficLevel::Medium,
+            traffic: Traffic::Medium,
             seed: 0,
             parked_cars: true,
         }
@@ -269,7 +202,7 @@ pub struct Import {
     /// What was made and left out.
     pub stats: ImportStats,
     /// The source file's name (without its directories) and size in bytes, as recorded
-    /// in the header of [`to_ron`].
+    /// in the header of [`Import::to_ron`].
     pub source: (String, u64),
 }
 
@@ -384,57 +317,54 @@ pub fn import(path: &Path, options: &ImportOptions) -> Result<Import, OsmError> 
     Ok(import)
 }
 
-/// The scenario as RON text, opening with a header comment that records the source file,
-/// the attribution, the projection (method and origin) and the import's figures. The same
-/// import always gives the same text.
-pub fn to_ron(import: &Import) -> String {
-    let (lat, lon) = import.projection.origin();
-    let s = &import.stats;
-    let mut text = String::new();
-    let mut line = |l: String| {
-        text.push_str("// ");
-        text.push_str(&l);
-        text.push('\n');
-    };
-    line(format!(
-        "Imported from the OpenStreetMap extract {} ({} bytes) by sim::osm (urbanscan import-osm).",
-        import.source.0, import.source.1
-    ));
-    line(format!("Map data {ATTRIBUTION}."));
-    line(format!(
-        "Frame: x east, y north, metres; projection: {}; origin lat {lat:.9}, lon {lon:.9} (degrees, WGS84).",
-        Projection::METHOD
-    ));
-    line(format!(
-        "Back to latitude/longitude: sim::osm::Projection::new({lat:.9}, {lon:.9}).to_geodetic(x, y)."
-    ));
-    line(format!(
-        "Buildings: {} of {} OSM elements imported ({} polygons), {} skipped; furniture {}; parked cars {}; \
-         cars {}, bikes {}, pedestrians {}; ego route {:.0} m.",
-        s.buildings_imported,
-        s.building_elements,
-        s.footprints,
-        s.buildings_skipped,
-        s.furniture,
-        s.parked,
-        s.cars,
-        s.bikes,
-        s.pedestrians,
-        s.ego_route_length
-    ));
-    line(format!(
-        "Import warnings: {} (see `urbanscan import-osm` output).",
-        import.warnings.len()
-    ));
-    text.push('\n');
-    let config = ron::ser::PrettyConfig::new()
-        .compact_arrays(true)
-        .indentor("  ".to_string());
-    match ron::ser::to_string_pretty(&import.scenario, config) {
-        Ok(body) => text.push_str(&body),
-        // Plain data always serialises; should it not, the text says so and fails to parse.
-        Err(error) => text.push_str(&format!("/* RON serialisation failed: {error} */")),
+impl Import {
+    /// The header of the import's scenario file: the source file, the attribution, the
+    /// projection (method and origin) and the import's figures, one line each (without the
+    /// `// ` that [`Import::to_ron`] puts before each).
+    ///
+    /// It names the module `sim::osm` (this module's path before it moved to
+    /// `urbanscan-scenegen`): the text of scenario files stays as it was.
+    pub fn header(&self) -> Vec<String> {
+        let (lat, lon) = self.projection.origin();
+        let s = &self.stats;
+        vec![
+            format!(
+                "Imported from the OpenStreetMap extract {} ({} bytes) by sim::osm (urbanscan import-osm).",
+                self.source.0, self.source.1
+            ),
+            format!("Map data {ATTRIBUTION}."),
+            format!(
+                "Frame: x east, y north, metres; projection: {}; origin lat {lat:.9}, lon {lon:.9} (degrees, WGS84).",
+                Projection::METHOD
+            ),
+            format!(
+                "Back to latitude/longitude: sim::osm::Projection::new({lat:.9}, {lon:.9}).to_geodetic(x, y)."
+            ),
+            format!(
+                "Buildings: {} of {} OSM elements imported ({} polygons), {} skipped; furniture {}; parked cars {}; \
+                 cars {}, bikes {}, pedestrians {}; ego route {:.0} m.",
+                s.buildings_imported,
+                s.building_elements,
+                s.footprints,
+                s.buildings_skipped,
+                s.furniture,
+                s.parked,
+                s.cars,
+                s.bikes,
+                s.pedestrians,
+                s.ego_route_length
+            ),
+            format!(
+                "Import warnings: {} (see `urbanscan import-osm` output).",
+                self.warnings.len()
+            ),
+        ]
     }
-    text.push('\n');
-    text
+
+    /// The scenario file: the [`header`](Import::header) as comments, then the scenario
+    /// as RON in the compact layout ([`crate::ron_file::write`]). The same import always
+    /// gives the same text.
+    pub fn to_ron(&self) -> String {
+        ron_file::write(&self.scenario, &self.header(), Layout::Compact)
+    }
 }
