@@ -1,6 +1,6 @@
 //! Imports an OpenStreetMap PBF extract as a scenario, as `urbanscan import-osm` does.
 //!
-//! `cargo run --release -p urbanscan-sim --example import_osm [IN.osm.pbf [OUT.ron [TRAFFIC [SEED]]]]`
+//! `cargo run --release -p urbanscan-scenegen --example import_osm [IN.osm.pbf [OUT.ron [TRAFFIC [SEED]]]]`
 //! (defaults: `assets/helsinki.osm.pbf`, `scenarios/helsinki.ron`, `medium`, `1`) writes the
 //! scenario and prints the warnings, the figures and how long the import took.
 

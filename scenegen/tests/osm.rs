@@ -507,7 +507,7 @@ fn the_shipped_helsinki_scenario_is_current() {
         .expect("scenarios/helsinki.ron exists");
     assert!(
         shipped == helsinki().to_ron(),
-        "scenarios/helsinki.ron is stale: run `cargo run --release -p urbanscan-sim --example import_osm`"
+        "scenarios/helsinki.ron is stale: run `cargo run --release -p urbanscan-scenegen --example import_osm`"
     );
 }
 

@@ -1,4 +1,4 @@
-"""Independent figures of an OSM PBF file for sim/tests/osm.rs, read with pyosmium.
+"""Independent figures of an OSM PBF file for scenegen/tests/osm.rs, read with pyosmium.
 
 Usage: count_osm.py FILE [WAY_ID ...]
 

@@ -374,6 +374,11 @@ pub enum Scheme {
 }
 
 /// Something that must hold when the scenario is run, detected and scored.
+///
+/// A concept of the loop (the root crate's `expect` module evaluates it), kept beside the
+/// scenario because the `expect:` field is parsed and validated with the rest of the file:
+/// one pass, with file, line and column for a bad entry, and `expect[i].agent` checked
+/// against the scenario's agents.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Expectation {
     /// The named agent is detected as moving (a true positive) within `within` seconds of
