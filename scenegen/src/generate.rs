@@ -23,7 +23,7 @@
 //!
 //! Every random draw comes from one `ChaCha8Rng` seeded with [`CityOptions::seed`], in a
 //! fixed order, and nothing depends on hash-map order: the same options always give the
-//! same scenario, and [`to_ron`] the same text, byte for byte.
+//! same scenario, and [`to_ron`](crate::to_ron) the same text, byte for byte.
 
 use std::collections::BTreeMap;
 

@@ -36,6 +36,7 @@ use crate::city::{
     self, Axis, CROSSING_CLEARANCE, Grid, NoParking, ShapeMix, Street, loop_route, offset_right,
     street_rectangle,
 };
+// The street cross-section, defined with the layout both cities share.
 pub use crate::city::{
     BIKE_OFFSET, EGO_SPEED, FURNITURE_OFFSET, LANE_OFFSET, PARKING_OFFSET, PITCH, SHELTER_OFFSET,
     STREET_HALF_WIDTH, WALK_OFFSET,

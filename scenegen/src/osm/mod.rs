@@ -13,7 +13,7 @@
 //!   right edge, anything else in a lane, on a path, inside a building or overlapping
 //!   other furniture is skipped;
 //! - the **street network** (drivable `highway=*`, cycleways, footways; `oneway`,
-//!   `lanes`, right-hand traffic) and, scaled by [`Traffic`](crate::Traffic) and drawn from a
+//!   `lanes`, right-hand traffic) and, scaled by [`Traffic`] and drawn from a
 //!   `ChaCha8Rng` seeded with [`ImportOptions::seed`], **traffic**: IDM cars in their
 //!   lanes, IDM bikes on cycleways, social-force pedestrians on footways (crossing roads
 //!   where OSM maps crossings), each on a random route through several connected ways
@@ -24,12 +24,12 @@
 //! there, with a warning), and furniture or parked cars in an agent's way are removed:
 //! the result passes [`sim::scenario::validate`], which [`import`] checks before
 //! returning. Everything iterates in OSM id order and draws from one seeded generator:
-//! the same file, options and seed give the same scenario, and [`Import::to_ron`] the same text,
-//! byte for byte.
+//! the same file, options and seed give the same scenario, and [`Import::to_ron`] the same
+//! text, byte for byte.
 //!
 //! Map data © OpenStreetMap contributors, available under the Open Database License
-//! (ODbL) 1.0: [`ATTRIBUTION`] must go with any scenario made from it; [`Import::to_ron`] writes it
-//! into the file's header.
+//! (ODbL) 1.0: [`ATTRIBUTION`] must go with any scenario made from it; [`Import::to_ron`]
+//! writes it into the file's header.
 
 mod buildings;
 mod network;
