@@ -8,8 +8,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
+use scenegen::Traffic;
+use scenegen::osm::{Import, ImportOptions, OsmError, Projection, import};
 use sim::Vec2;
-use sim::osm::{Import, ImportOptions, OsmError, Projection, TrafficLevel, import, to_ron};
 use sim::scenario::{Footprint, parse_and_validate, validate};
 
 /// Buildings in the file as pyosmium counts them (433 ways + 67 multipolygon relations),
@@ -29,7 +30,7 @@ fn data() -> PathBuf {
 
 fn options(seed: u64) -> ImportOptions {
     ImportOptions {
-        traffic: TrafficLevel::Medium,
+        traffic: Traffic::Medium,
         seed,
         ..ImportOptions::default()
     }
@@ -391,7 +392,7 @@ fn oneway_segments(projection: &Projection) -> Vec<(Vec2, Vec2, usize)> {
                 let tags: BTreeMap<&str, &str> = w.tags().collect();
                 let drivable = tags
                     .get("highway")
-                    .is_some_and(|h| sim::osm::DRIVABLE_HIGHWAYS.contains(h));
+                    .is_some_and(|h| scenegen::osm::DRIVABLE_HIGHWAYS.contains(h));
                 let reverse = match tags.get("oneway") {
                     Some(&"yes" | &"1" | &"true") => Some(false),
                     Some(&"-1" | &"reverse") => Some(true),
@@ -472,10 +473,10 @@ fn cars_drive_one_way_streets_one_way() {
 
 #[test]
 fn same_file_and_seed_give_the_same_text_which_parses_back() {
-    let first = to_ron(helsinki());
-    let again = to_ron(&import(&data(), &options(1)).expect("imports"));
+    let first = helsinki().to_ron();
+    let again = import(&data(), &options(1)).expect("imports").to_ron();
     assert!(first == again, "two imports with seed 1 differ");
-    let other = to_ron(&import(&data(), &options(2)).expect("imports"));
+    let other = import(&data(), &options(2)).expect("imports").to_ron();
     assert_ne!(first, other, "seed 2 gives the same scenario as seed 1");
     let parsed = parse_and_validate(&first, "helsinki.ron").unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(parsed, helsinki().scenario);
@@ -505,8 +506,8 @@ fn the_shipped_helsinki_scenario_is_current() {
     let shipped = std::fs::read_to_string(root().join("scenarios/helsinki.ron"))
         .expect("scenarios/helsinki.ron exists");
     assert!(
-        shipped == to_ron(helsinki()),
-        "scenarios/helsinki.ron is stale: run `cargo run --release -p urbanscan-sim --example import_osm`"
+        shipped == helsinki().to_ron(),
+        "scenarios/helsinki.ron is stale: run `cargo run --release -p urbanscan-scenegen --example import_osm`"
     );
 }
 
@@ -516,7 +517,7 @@ fn a_bbox_keeps_what_is_inside_and_counts_the_rest() {
     let bbox = [24.9352, 60.1642, 24.9443, 60.1716];
     let options = ImportOptions {
         bbox: Some(bbox),
-        traffic: TrafficLevel::Light,
+        traffic: Traffic::Light,
         seed: 3,
         ..ImportOptions::default()
     };
@@ -554,12 +555,12 @@ fn a_bbox_keeps_what_is_inside_and_counts_the_rest() {
 
 #[test]
 fn options_and_errors_are_clear() {
-    assert_eq!("heavy".parse::<TrafficLevel>(), Ok(TrafficLevel::Heavy));
-    assert_eq!(" None ".parse::<TrafficLevel>(), Ok(TrafficLevel::None));
-    let error = "busy".parse::<TrafficLevel>().unwrap_err().to_string();
+    assert_eq!("heavy".parse::<Traffic>(), Ok(Traffic::Heavy));
+    assert_eq!(" None ".parse::<Traffic>(), Ok(Traffic::None));
+    let error = "busy".parse::<Traffic>().unwrap_err().to_string();
     assert_eq!(
         error,
-        "unknown traffic level \"busy\": expected none, light, medium or heavy"
+        "unknown traffic level \"busy\": expected one of none, light, medium, heavy"
     );
     let missing = root().join("assets/no-such-file.osm.pbf");
     let error = import(&missing, &ImportOptions::default())
@@ -594,7 +595,7 @@ fn options_and_errors_are_clear() {
     let quiet = import(
         &data(),
         &ImportOptions {
-            traffic: TrafficLevel::None,
+            traffic: Traffic::None,
             parked_cars: false,
             ..ImportOptions::default()
         },
@@ -694,7 +695,7 @@ fn a_relation_member_of_an_unknown_type_is_an_error_not_a_panic() {
     assert!(
         !matches!(
             error,
-            sim::osm::OsmError::Read { .. } | sim::osm::OsmError::Malformed { .. }
+            scenegen::osm::OsmError::Read { .. } | scenegen::osm::OsmError::Malformed { .. }
         ),
         "{error}"
     );
@@ -702,7 +703,7 @@ fn a_relation_member_of_an_unknown_type_is_an_error_not_a_panic() {
     std::fs::write(&bad, pbf_with_relation_member_type(7)).unwrap();
     let error = import(&bad, &ImportOptions::default()).unwrap_err();
     assert!(
-        matches!(error, sim::osm::OsmError::Malformed { blob: 0, .. }),
+        matches!(error, scenegen::osm::OsmError::Malformed { blob: 0, .. }),
         "{error}"
     );
     let text = error.to_string();
@@ -730,7 +731,7 @@ fn an_extract_spanning_more_than_a_city_is_refused_with_its_extent() {
         let result = import(
             &path,
             &ImportOptions {
-                traffic: TrafficLevel::Light,
+                traffic: Traffic::Light,
                 seed: 1,
                 ..ImportOptions::default()
             },
