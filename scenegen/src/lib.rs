@@ -12,6 +12,12 @@
 //! the generator and the import; [`ron_file`] is the one writer of scenario files
 //! ([`to_ron`], and the import's file with its header, [`osm::Import::to_ron`]).
 
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
+#![warn(missing_docs)]
+
 mod city;
 pub mod generate;
 pub mod osm;
