@@ -10,6 +10,24 @@
 //! Scenarios come from files, or are built by `urbanscan-scenegen` (the `scenegen`
 //! crate): the benchmark's reference city, procedural cities of any size and traffic
 //! (`urbanscan generate`), OpenStreetMap imports (`urbanscan import-osm`).
+//!
+//! ```
+//! use sim::{SimOptions, Simulator};
+//!
+//! // The built-in default street, two seconds of it.
+//! let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/default-street.ron");
+//! let scenario = sim::scenario::load_and_validate(std::path::Path::new(path))?;
+//! let options = SimOptions { seed: Some(1), duration: Some(2.0) };
+//! let mut simulator = Simulator::new(&scenario, &options)?;
+//! assert_eq!(simulator.scan_count(), 75); // 37.5 scans per second
+//! let frame = simulator.next_frame().expect("a first scan");
+//! // 361 beams over 180° (REP 117: +inf where nothing returns), each one labelled.
+//! assert_eq!(frame.scan.ranges.len(), 361);
+//! assert_eq!(frame.truth.beams.class_id.len(), 361);
+//! let moving = frame.truth.objects.iter().filter(|o| o.moving).count();
+//! assert!(moving > 0, "the street has moving road users");
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 #![cfg_attr(
     not(test),
