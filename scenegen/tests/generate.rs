@@ -796,7 +796,7 @@ fn the_reference_city_is_unchanged() {
     let text = to_ron(&reference_city(1));
     assert_eq!(
         (text.len(), fnv1a(text.as_bytes())),
-        (879_647, 0xcc37_514a_05f8_a4a1),
+        (880_254, 0x2026_4b0d_8171_5130),
         "reference_city(1) changed"
     );
 }

@@ -10,6 +10,7 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use scenegen::reference::reference_city;
+use sim::sensor::NoiseModel;
 use sim::{SimOptions, Simulator};
 
 /// Peak resident set size of this process, kB (`VmHWM`), if the system tells.
@@ -20,13 +21,19 @@ fn peak_rss_kb() -> Option<u64> {
 }
 
 fn main() {
-    let scenario = reference_city(1);
+    let mut scenario = reference_city(1);
+    // `URBANSCAN_BENCH_LMS` measures the `Lms` noise model (default parameters) instead of
+    // the default `Gaussian` one.
+    if std::env::var_os("URBANSCAN_BENCH_LMS").is_some() {
+        scenario.sensor.noise_model = NoiseModel::Lms;
+    }
     println!(
-        "reference city: {} buildings, {} agents, {} parked, {} furniture",
+        "reference city: {} buildings, {} agents, {} parked, {} furniture; {:?} noise",
         scenario.world.buildings.len(),
         scenario.agents.len(),
         scenario.world.parked.len(),
-        scenario.world.furniture.len()
+        scenario.world.furniture.len(),
+        scenario.sensor.noise_model
     );
     let build = Instant::now();
     let simulator = match Simulator::new(&scenario, &SimOptions::default()) {

@@ -81,9 +81,10 @@ pub struct BeamTruth {
     /// Noiseless range along the nominal beam direction, metres; +inf where nothing is hit
     /// within the sensor's range.
     pub true_range: Vec<f32>,
-    /// Class id of the surface hit ([`Class::None`] = 0 for no return).
+    /// Class id of the surface hit ([`Class::None`] = 0 for no return, and for a spurious
+    /// return of the `Lms` noise model: a finite range with no surface behind it).
     pub class_id: Vec<u8>,
-    /// Instance id of the body hit (0 = none).
+    /// Instance id of the body hit (0 = none, as for no return or a spurious return).
     pub instance_id: Vec<u32>,
     /// Whether the body hit is moving (speed at or above the truth threshold).
     pub moving: Vec<bool>,

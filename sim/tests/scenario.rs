@@ -441,6 +441,104 @@ fn sensor_settings() {
             Box::new(|c| c.beam_divergence = -1.0),
             "-1",
         ),
+        (
+            "sensor.noise.sigma",
+            Box::new(|c| c.noise.sigma = -0.001),
+            "-0.001",
+        ),
+        (
+            "sensor.noise.footprint_scale",
+            Box::new(|c| c.noise.footprint_scale = f64::NAN),
+            "NaN",
+        ),
+        (
+            "sensor.noise.max_incidence",
+            Box::new(|c| c.noise.max_incidence = std::f64::consts::FRAC_PI_2),
+            "pi/2",
+        ),
+        (
+            "sensor.noise.max_incidence",
+            Box::new(|c| c.noise.max_incidence = -0.1),
+            "-0.1",
+        ),
+        (
+            "sensor.noise.correlation",
+            Box::new(|c| c.noise.correlation = 1.0),
+            "[0, 1)",
+        ),
+        (
+            "sensor.noise.correlation",
+            Box::new(|c| c.noise.correlation = -0.2),
+            "-0.2",
+        ),
+        (
+            "sensor.noise.tail_probability",
+            Box::new(|c| c.noise.tail_probability = 1.1),
+            "1.1",
+        ),
+        (
+            "sensor.noise.tail_sigma",
+            Box::new(|c| c.noise.tail_sigma = f64::INFINITY),
+            "inf",
+        ),
+        (
+            "sensor.noise.dropout_rate_at_10m",
+            Box::new(|c| c.noise.dropout_rate_at_10m = -0.5),
+            "-0.5",
+        ),
+        (
+            "sensor.noise.dropout_range_exponent",
+            Box::new(|c| c.noise.dropout_range_exponent = -1.0),
+            "-1",
+        ),
+        (
+            "sensor.noise.dropout_persistence",
+            Box::new(|c| c.noise.dropout_persistence = 1.0),
+            "[0, 1)",
+        ),
+        (
+            "sensor.noise.edge_dropout_factor",
+            Box::new(|c| c.noise.edge_dropout_factor = 0.5),
+            "0.5",
+        ),
+        (
+            "sensor.noise.edge_dropout_factor",
+            Box::new(|c| c.noise.edge_dropout_factor = f64::INFINITY),
+            "inf",
+        ),
+        (
+            "sensor.noise.spurious_probability",
+            Box::new(|c| c.noise.spurious_probability = f64::NAN),
+            "NaN",
+        ),
+        (
+            "sensor.noise.smoothing",
+            Box::new(|c| c.noise.smoothing = 1.5),
+            "1.5",
+        ),
+        (
+            "sensor.noise.incidence_sigma",
+            Box::new(|c| c.noise.incidence_sigma = -0.01),
+            "-0.01",
+        ),
+        (
+            "sensor.noise.smoothing",
+            Box::new(|c| c.noise.smoothing = f64::NAN),
+            "NaN",
+        ),
+        (
+            "sensor.noise.mixed_pixel_probability",
+            Box::new(|c| c.noise.mixed_pixel_probability = -0.1),
+            "-0.1",
+        ),
+        (
+            "sensor.noise.spurious_max_range",
+            Box::new(|c| {
+                c.range_min = 2.0;
+                c.noise.spurious_max_range = 2.0;
+            }),
+            "range_min",
+        ),
     ];
     for (path, change, needle) in cases {
         let mut s = minimal();

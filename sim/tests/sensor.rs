@@ -6,8 +6,17 @@ use std::f64::consts::PI;
 
 use sim::scenario::{Agent, Building, Ego, Footprint, Scenario, Shape, SpeedProfile, World};
 use sim::sensor::pattern::{MIRROR_SPEED, ScanPattern};
-use sim::sensor::{RangeMode, SensorConfig};
+use sim::sensor::{LmsNoise, NoiseModel, RangeMode, SensorConfig};
 use sim::{Frame, Pose2, SimOptions, Simulator};
+
+/// The default sensor with the `Gaussian` noise model (the model before issue 21, which
+/// most of these tests check against closed forms).
+fn gaussian_default() -> SensorConfig {
+    SensorConfig {
+        noise_model: NoiseModel::Gaussian,
+        ..SensorConfig::default()
+    }
+}
 
 /// A sensor with every random and edge effect off.
 fn ideal_sensor() -> SensorConfig {
@@ -18,7 +27,7 @@ fn ideal_sensor() -> SensorConfig {
         dropout_probability: 0.0,
         mixed_pixels: false,
         range_at_10pct: 1000.0,
-        ..SensorConfig::default()
+        ..gaussian_default()
     }
 }
 
@@ -449,7 +458,7 @@ fn beam_counts_and_scan_rates_follow_the_link() {
             resolution_deg: resolution,
             baud,
             interlaced,
-            ..SensorConfig::default()
+            ..gaussian_default()
         })
         .unwrap();
         assert_eq!(pattern.beam_count(), beams, "{fov}° at {resolution}°");
@@ -466,7 +475,7 @@ fn beam_counts_and_scan_rates_follow_the_link() {
             scan_rate_hz: Some(rate),
             resolution_deg: resolution,
             fov_deg: fov,
-            ..SensorConfig::default()
+            ..gaussian_default()
         })
     };
     assert_eq!(override_of(25.0, 0.5, 180.0).unwrap().scan_rate_hz, 25.0);
@@ -475,14 +484,14 @@ fn beam_counts_and_scan_rates_follow_the_link() {
     assert!(
         ScanPattern::new(&SensorConfig {
             fov_deg: 90.0,
-            ..SensorConfig::default()
+            ..gaussian_default()
         })
         .is_err()
     );
     assert!(
         ScanPattern::new(&SensorConfig {
             resolution_deg: 0.25,
-            ..SensorConfig::default()
+            ..gaussian_default()
         })
         .is_err()
     );
@@ -500,7 +509,7 @@ fn beam_times_follow_the_mirror() {
     let pattern = ScanPattern::new(&SensorConfig {
         fov_deg: 100.0,
         resolution_deg: 0.25,
-        ..SensorConfig::default()
+        ..gaussian_default()
     })
     .unwrap();
     assert_eq!(pattern.partial_scans, 4);
@@ -521,7 +530,7 @@ fn beam_times_follow_the_mirror() {
     // 0.5° interlaced: two partial scans.
     let pattern = ScanPattern::new(&SensorConfig {
         interlaced: true,
-        ..SensorConfig::default()
+        ..gaussian_default()
     })
     .unwrap();
     assert!((pattern.time_offsets[1] - (1.0 / 75.0 + 0.5 * per_degree)).abs() < 1e-12);
@@ -537,4 +546,625 @@ fn the_scan_reports_ros_fields() {
     assert!((scan.angle_increment as f64 - 0.5_f64.to_radians()).abs() < 1e-7);
     assert!((scan.time_increment as f64 - 0.5_f64.to_radians() / MIRROR_SPEED).abs() < 1e-9);
     assert_eq!(scan.range_min, 0.1);
+}
+
+/// FNV-1a over the bits of every range and every per-beam label of `frames`.
+fn fingerprint(frames: &[Frame]) -> u64 {
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |word: u64| {
+        for byte in word.to_le_bytes() {
+            hash ^= u64::from(byte);
+            hash = hash.wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    for frame in frames {
+        let beams = &frame.truth.beams;
+        for i in 0..frame.scan.ranges.len() {
+            eat(u64::from(frame.scan.ranges[i].to_bits()));
+            eat(u64::from(beams.true_range[i].to_bits()));
+            eat(u64::from(beams.class_id[i]));
+            eat(u64::from(beams.instance_id[i]));
+            eat(u64::from(beams.moving[i]) | u64::from(beams.mixed[i]) << 1);
+        }
+    }
+    hash
+}
+
+/// The default (noisy) sensor on a street: a wall, a car crossing in front of it, and a
+/// parked box making depth edges; 1 s of scans.
+fn gaussian_street(sensor: SensorConfig) -> Scenario {
+    let crossing = box_agent([8.0, -12.0], [8.0, 12.0], 12.0, 4.5, 1.8);
+    let parked = box_agent([5.5, 3.0], [6.0, 3.0], 0.0, 1.0, 2.0);
+    let mut s = scenario(sensor, vec![wall(20.0, None)], vec![crossing, parked]);
+    s.duration = 1.0;
+    s
+}
+
+#[test]
+fn the_gaussian_model_is_unchanged() {
+    // Fingerprints of the default sensor and of a 1 mm sensor with more noise, computed on
+    // main before the second noise model existed (commit d284b62).
+    let default = fingerprint(&frames(&gaussian_street(gaussian_default())));
+    let fine = SensorConfig {
+        range_mode: RangeMode::Mm8,
+        sigma_range: 0.02,
+        dropout_probability: 0.05,
+        beam_divergence: 0.01,
+        ..gaussian_default()
+    };
+    let fine_print = fingerprint(&frames(&gaussian_street(fine.clone())));
+    assert_eq!(default, 0x5aae_7f25_7730_2301);
+    assert_eq!(fine_print, 0x7920_488e_c127_b8cc);
+    // The `Lms` parameters, however wild, do not matter to the `Gaussian` model.
+    let wild = LmsNoise {
+        sigma: 0.5,
+        footprint_scale: 40.0,
+        max_incidence: 1.5,
+        correlation: 0.99,
+        tail_probability: 1.0,
+        tail_sigma: 3.0,
+        dropout_rate_at_10m: 1.0,
+        dropout_range_exponent: 7.0,
+        dropout_persistence: 0.99,
+        edge_dropout_factor: 1e6,
+        spurious_probability: 1.0,
+        spurious_max_range: 80.0,
+        smoothing: 1.0,
+        mixed_pixel_probability: 0.0,
+        incidence_sigma: 2.0,
+    };
+    let wild = SensorConfig {
+        noise_model: NoiseModel::Gaussian,
+        noise: wild,
+        ..fine
+    };
+    assert_eq!(
+        fingerprint(&frames(&gaussian_street(wild))),
+        0x7920_488e_c127_b8cc
+    );
+}
+
+// ---------------------------------------------------------------------------------------
+// The `Lms` noise model.
+
+/// `Lms` parameters with every effect off.
+fn quiet_lms() -> LmsNoise {
+    LmsNoise {
+        sigma: 0.0,
+        footprint_scale: 0.0,
+        correlation: 0.0,
+        tail_probability: 0.0,
+        tail_sigma: 0.0,
+        dropout_rate_at_10m: 0.0,
+        dropout_persistence: 0.0,
+        edge_dropout_factor: 1.0,
+        spurious_probability: 0.0,
+        incidence_sigma: 0.0,
+        smoothing: 0.0,
+        mixed_pixel_probability: 1.0,
+        ..LmsNoise::default()
+    }
+}
+
+/// The ideal sensor with the `Lms` model of `noise`.
+fn lms_sensor(noise: LmsNoise) -> SensorConfig {
+    SensorConfig {
+        noise_model: NoiseModel::Lms,
+        noise,
+        ..ideal_sensor()
+    }
+}
+
+/// `seconds` of scans (37.5 per second) of `buildings` seen by `sensor`.
+fn run(sensor: SensorConfig, buildings: Vec<Building>, seconds: f64) -> Vec<Frame> {
+    let mut s = scenario(sensor, buildings, vec![]);
+    s.duration = seconds;
+    frames(&s)
+}
+
+/// Per scan, each beam's error `range - true_range` when its bearing is within
+/// `[lo, hi]` degrees of the sensor axis (either side) and it returned.
+fn errors_by_beam(frames: &[Frame], lo: f64, hi: f64) -> Vec<Vec<Option<f64>>> {
+    frames
+        .iter()
+        .map(|frame| {
+            (0..frame.scan.ranges.len())
+                .map(|i| {
+                    let bearing = beam_angle(frame, i).abs().to_degrees();
+                    let (range, truth) = (
+                        frame.scan.ranges[i] as f64,
+                        frame.truth.beams.true_range[i] as f64,
+                    );
+                    (bearing >= lo && bearing <= hi && range.is_finite() && truth.is_finite())
+                        .then_some(range - truth)
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The default sensor's street scene ([`gaussian_street`]) with the `Lms` model.
+fn lms_street(noise: LmsNoise) -> Scenario {
+    gaussian_street(SensorConfig {
+        noise_model: NoiseModel::Lms,
+        noise,
+        ..gaussian_default()
+    })
+}
+
+#[test]
+fn the_noise_model_defaults_to_lms_and_parses_from_ron() {
+    assert_eq!(SensorConfig::default().noise_model, NoiseModel::Lms);
+    let config: SensorConfig =
+        ron::from_str("(noise_model: Lms, noise: (correlation: 0.7))").unwrap();
+    assert_eq!(config.noise_model, NoiseModel::Lms);
+    assert_eq!(
+        config.noise,
+        LmsNoise {
+            correlation: 0.7,
+            ..LmsNoise::default()
+        }
+    );
+    assert_eq!(LmsNoise::default().max_incidence, 85.0_f64.to_radians());
+    assert!(ron::from_str::<SensorConfig>("(noise: (corelation: 0.5))").is_err());
+    assert!(ron::from_str::<SensorConfig>("(noise_model: Gauss)").is_err());
+}
+
+#[test]
+fn the_lms_model_with_gaussian_settings_is_the_gaussian_model() {
+    // Constant σ, no correlation, no tails, dropouts of one probability in either state
+    // of the chain at every distance: exactly the Gaussian model's arithmetic on the same
+    // draws, on a street with bearing noise, mixed pixels, moving and dark bodies.
+    let gaussian = SensorConfig {
+        sigma_range: 0.02,
+        dropout_probability: 0.05,
+        ..gaussian_default()
+    };
+    let lms = LmsNoise {
+        sigma: 0.02,
+        dropout_rate_at_10m: 0.05,
+        dropout_range_exponent: 0.0,
+        dropout_persistence: 0.05,
+        ..quiet_lms()
+    };
+    let expected = fingerprint(&frames(&gaussian_street(gaussian.clone())));
+    let got = fingerprint(&frames(&gaussian_street(SensorConfig {
+        noise_model: NoiseModel::Lms,
+        noise: lms,
+        ..gaussian
+    })));
+    assert_eq!(got, expected);
+}
+
+#[test]
+fn the_lms_model_is_reproducible_and_differs_from_the_gaussian_model() {
+    let first = fingerprint(&frames(&lms_street(LmsNoise::default())));
+    assert_eq!(
+        first,
+        fingerprint(&frames(&lms_street(LmsNoise::default())))
+    );
+    let mut other_seed = lms_street(LmsNoise::default());
+    other_seed.seed = 8;
+    assert_ne!(first, fingerprint(&frames(&other_seed)));
+    assert_ne!(
+        first,
+        fingerprint(&frames(&gaussian_street(gaussian_default())))
+    );
+}
+
+#[test]
+fn lms_noise_is_correlated_from_beam_to_beam() {
+    // A wall 4 m ahead, beams within 30° (at most 4.62 m, normal-ish incidence: no
+    // footprint term anyway), 1 mm quantisation: the errors are 0.008 · e_i, e an AR(1)
+    // series of coefficient ρ.
+    for rho in [0.0, 0.5, 0.8] {
+        let sensor = SensorConfig {
+            range_mode: RangeMode::Mm8,
+            ..lms_sensor(LmsNoise {
+                sigma: 0.008,
+                correlation: rho,
+                ..quiet_lms()
+            })
+        };
+        let scans = errors_by_beam(&run(sensor, vec![wall(4.0, None)], 8.0), 0.0, 30.0);
+        let all: Vec<f64> = scans.iter().flatten().flatten().copied().collect();
+        let n = all.len() as f64;
+        let mean = all.iter().sum::<f64>() / n;
+        let variance = all.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
+        let (mut lagged, mut pairs) = (0.0, 0.0);
+        for scan in &scans {
+            for pair in scan.windows(2) {
+                if let [Some(a), Some(b)] = pair {
+                    lagged += (a - mean) * (b - mean);
+                    pairs += 1.0;
+                }
+            }
+        }
+        let r = lagged / pairs / variance;
+        assert!(pairs > 30_000.0, "{pairs} pairs");
+        // Bartlett: the lag-1 sample autocorrelation of an AR(1) series has a standard
+        // error of sqrt((1 - ρ²) / n): at most 0.0053 here (ρ = 0, n ≈ 36,000). The 1 mm
+        // quantisation (variance 1/12 mm² against 64 mm²) lowers r by 0.1 %.
+        let se_r = ((1.0 - rho * rho) / pairs).sqrt();
+        assert!((r - rho).abs() < 4.0 * se_r + 0.002, "ρ {rho}: r {r}");
+        // The standard deviation's relative standard error for correlated samples:
+        // sqrt((1 + ρ²) / (2 n (1 - ρ²))), at most 0.0085 (ρ = 0.8).
+        let sd = variance.sqrt();
+        let se_sd = ((1.0 + rho * rho) / (2.0 * n * (1.0 - rho * rho))).sqrt();
+        assert!(
+            (sd / 0.008 - 1.0).abs() < 4.0 * se_sd + 0.002,
+            "ρ {rho}: sd {sd}"
+        );
+    }
+}
+
+#[test]
+fn lms_noise_grows_at_oblique_incidence() {
+    // A wall 1.6 m ahead: beam θ meets it at incidence α = |θ|, d = 1.6 / cos θ, and the
+    // noise's 1σ along the beam is sqrt(σ² + (s tan α)² + (d δ tan α)² / 12) (s the
+    // incidence sigma, δ the divergence), plus the 1 mm quantisation's 1/12 mm².
+    // Normalised by it, the errors are unit normals.
+    let sigma = 0.008;
+    let divergence = SensorConfig::default().beam_divergence;
+    let cases = [
+        // (band of bearings, degrees; max_incidence, degrees)
+        ((58.0, 62.0), 85.0),
+        ((73.0, 77.0), 85.0),
+        // Clamped: the footprint term of 65° whatever the incidence beyond it.
+        ((73.0, 77.0), 65.0),
+    ];
+    for ((lo, hi), max_incidence) in cases {
+        let sensor = SensorConfig {
+            range_mode: RangeMode::Mm8,
+            ..lms_sensor(LmsNoise {
+                sigma,
+                footprint_scale: 1.0,
+                incidence_sigma: 0.002,
+                max_incidence: f64::to_radians(max_incidence),
+                ..quiet_lms()
+            })
+        };
+        let frames = run(sensor, vec![wall(1.6, None)], 16.0);
+        let (mut sum, mut sum_sq, mut n) = (0.0, 0.0, 0.0);
+        let (mut sum_expected, mut sum_core) = (0.0, 0.0);
+        for frame in &frames {
+            for i in 0..frame.scan.ranges.len() {
+                let theta = beam_angle(frame, i).abs();
+                let range = frame.scan.ranges[i] as f64;
+                if theta.to_degrees() < lo || theta.to_degrees() > hi || !range.is_finite() {
+                    continue;
+                }
+                let d = 1.6 / theta.cos();
+                let tan = theta.min(f64::to_radians(max_incidence)).tan();
+                let expected = (sigma * sigma
+                    + (0.002 * tan).powi(2)
+                    + (d * divergence * tan).powi(2) / 12.0
+                    + 1e-6 / 12.0)
+                    .sqrt();
+                let u = (range - d) / expected;
+                sum += u;
+                sum_sq += u * u;
+                n += 1.0;
+                sum_expected += expected;
+                sum_core += sigma;
+            }
+        }
+        assert!(n > 8_000.0, "{n} beams in {lo}..{hi}°");
+        let sd = (sum_sq / n - (sum / n).powi(2)).sqrt();
+        // Relative standard error of a standard deviation: 1 / sqrt(2n) < 0.0071.
+        assert!(
+            (sd - 1.0).abs() < 4.0 / (2.0 * n).sqrt(),
+            "{lo}..{hi}° (max {max_incidence}°): normalised sd {sd}"
+        );
+        assert!((sum / n).abs() < 4.0 / n.sqrt(), "mean {}", sum / n);
+        // Without the incidence terms the normalised sd would be at most 1 / 1.2, far
+        // outside the tolerance: the test tells the two apart.
+        assert!(sum_expected > 1.2 * sum_core);
+    }
+}
+
+#[test]
+fn lms_dropouts_are_a_markov_chain_rising_with_range() {
+    // A wall 10 m ahead, beams within 60° (10 to 20 m), no edge factor: after a return a
+    // beam drops with q(d) = 0.03 (d / 10)², after a dropout with 0.4.
+    let (rate, persistence) = (0.03, 0.4);
+    let sensor = lms_sensor(LmsNoise {
+        dropout_rate_at_10m: rate,
+        dropout_range_exponent: 2.0,
+        dropout_persistence: persistence,
+        ..quiet_lms()
+    });
+    let frames = run(sensor, vec![wall(10.0, None)], 8.0);
+    let q = |d: f64| rate * (d / 10.0).powi(2);
+    // Entries near (within 25°, 10 to 11 m) and far (45° to 60°, 14 to 20 m): trials,
+    // dropouts, expected dropouts, variance.
+    let mut entries = [[0.0; 4]; 2];
+    let (mut after_drop, mut persisted) = (0.0, 0.0);
+    let (mut runs_of_one, mut runs_of_two) = (0.0_f64, 0.0_f64);
+    for frame in &frames {
+        let in_band = |i: usize| beam_angle(frame, i).abs() < 60.0_f64.to_radians();
+        let dropped = |i: usize| frame.scan.ranges[i].is_infinite();
+        for i in 1..frame.scan.ranges.len() {
+            if !(in_band(i - 1) && in_band(i)) {
+                continue;
+            }
+            if dropped(i - 1) {
+                after_drop += 1.0;
+                persisted += f64::from(u8::from(dropped(i)));
+                continue;
+            }
+            let bearing = beam_angle(frame, i).abs().to_degrees();
+            let d = frame.truth.beams.true_range[i] as f64;
+            let bin = if bearing < 25.0 {
+                entries.get_mut(0)
+            } else if bearing >= 45.0 {
+                entries.get_mut(1)
+            } else {
+                None
+            };
+            if let Some(bin) = bin {
+                bin[0] += 1.0;
+                bin[1] += f64::from(u8::from(dropped(i)));
+                bin[2] += q(d);
+                bin[3] += q(d) * (1.0 - q(d));
+            }
+            // A run entered at i: its length, when it ends before the band does.
+            if dropped(i) && i + 2 < frame.scan.ranges.len() && in_band(i + 2) {
+                if !dropped(i + 1) {
+                    runs_of_one += 1.0;
+                } else if !dropped(i + 2) {
+                    runs_of_two += 1.0;
+                }
+            }
+        }
+    }
+    // Given the previous beam, each beam drops independently of the past: the counts
+    // are sums of Bernoulli trials (a martingale), of variance Σ q (1 - q).
+    for [trials, drops, expected, variance] in entries {
+        assert!(trials > 15_000.0, "{trials}");
+        assert!(
+            (drops - expected).abs() < 4.0 * variance.sqrt(),
+            "{drops} dropouts of {trials}, expected {expected}"
+        );
+    }
+    let sd = (after_drop * persistence * (1.0 - persistence)).sqrt();
+    assert!(
+        (persisted - persistence * after_drop).abs() < 4.0 * sd,
+        "{persisted} of {after_drop} after a dropout"
+    );
+    // From its entry a run goes on with probability π at each beam: P(length 1) = 1 - π,
+    // P(length 2) = π (1 - π), whatever q: 2-runs per 1-run = π exactly (independent
+    // dropouts of probability q would give q, here 0.03 to 0.12). By the delta method its
+    // standard error is π sqrt(1 / N1 + 1 / N2) ≈ 0.015.
+    let ratio = runs_of_two / runs_of_one;
+    let se = persistence * (1.0 / runs_of_one + 1.0 / runs_of_two).sqrt();
+    assert!(runs_of_one > 1_000.0, "{runs_of_one} runs of one");
+    assert!(
+        (ratio - persistence).abs() < 4.0 * se,
+        "{runs_of_two} runs of two per {runs_of_one} runs of one"
+    );
+}
+
+/// A comb: 0.6 m teeth every 1.2 m, 8 m ahead of the sensor.
+fn comb() -> Vec<Building> {
+    (-6..=6)
+        .map(|k| Building {
+            name: format!("tooth {k}"),
+            footprint: Footprint::Rect {
+                center: [8.5, 1.2 * f64::from(k)],
+                size: [1.0, 0.6],
+                yaw: 0.0,
+            },
+            reflectivity: None,
+        })
+        .collect()
+}
+
+#[test]
+fn lms_dropouts_are_likelier_next_to_depth_edges() {
+    // A comb: 0.6 m teeth every 1.2 m, 8 m ahead, nothing behind. The beams at a tooth's
+    // ends are next to a beam without a surface.
+    let teeth = comb();
+    let (rate, factor) = (0.05, 3.0);
+    let sensor = lms_sensor(LmsNoise {
+        dropout_rate_at_10m: rate,
+        dropout_range_exponent: 0.0,
+        edge_dropout_factor: factor,
+        ..quiet_lms()
+    });
+    let min_depth = sensor.mixed_pixel_min_depth;
+    let frames = run(sensor, teeth, 8.0);
+    // [trials, dropouts] next to an edge and not.
+    let mut counts = [[0.0; 2]; 2];
+    for frame in &frames {
+        let truth = &frame.truth.beams.true_range;
+        let n = truth.len();
+        for i in 1..n - 1 {
+            let d = truth[i] as f64;
+            // Beams on a surface after a beam that was not a dropout (no surface, or a
+            // return: nothing else loses a return here).
+            let previous_dropped =
+                truth[i - 1].is_finite() && frame.scan.ranges[i - 1].is_infinite();
+            if !d.is_finite() || previous_dropped {
+                continue;
+            }
+            let gaps = [truth[i - 1] as f64, truth[i + 1] as f64].map(|n| (n - d).abs());
+            if gaps.iter().any(|g| (g - min_depth).abs() < 1e-3) {
+                continue; // too close to call in f32
+            }
+            // NaN (no surface on either side) and +inf are jumps.
+            let edge = gaps.iter().any(|g| g.is_nan() || *g > min_depth);
+            let bin = &mut counts[usize::from(edge)];
+            bin[0] += 1.0;
+            bin[1] += f64::from(u8::from(frame.scan.ranges[i].is_infinite()));
+        }
+    }
+    for ([trials, drops], p) in counts.into_iter().zip([rate, rate * factor]) {
+        assert!(trials > 5_000.0, "{trials} trials at {p}");
+        let sd = (trials * p * (1.0 - p)).sqrt();
+        assert!(
+            (drops - trials * p).abs() < 4.0 * sd,
+            "{drops} dropouts of {trials}, expected {}",
+            trials * p
+        );
+    }
+}
+
+#[test]
+fn lms_reports_spurious_returns_where_nothing_returns() {
+    let p = 0.05;
+    let sensor = lms_sensor(LmsNoise {
+        spurious_probability: p,
+        spurious_max_range: 10.0,
+        ..quiet_lms()
+    });
+    // Open space: every beam may be spurious.
+    let frames = run(sensor.clone(), vec![], 8.0);
+    let (mut beams, mut spurious, mut sum) = (0.0, 0.0, 0.0);
+    for frame in &frames {
+        let truth = &frame.truth.beams;
+        for (i, &range) in frame.scan.ranges.iter().enumerate() {
+            beams += 1.0;
+            assert!(truth.true_range[i].is_infinite());
+            assert_eq!(truth.class_id[i], sim::Class::None.id());
+            assert_eq!(truth.instance_id[i], 0);
+            assert!(!truth.moving[i] && !truth.mixed[i]);
+            assert_eq!(truth.velocity[i], [0.0, 0.0]);
+            if range.is_finite() {
+                let range = range as f64;
+                assert!((0.1..=10.0).contains(&range), "{range}");
+                let steps = range / 0.01;
+                assert!(
+                    (steps - steps.round()).abs() < 1e-3,
+                    "{range} is not quantised"
+                );
+                spurious += 1.0;
+                sum += range;
+            }
+        }
+    }
+    let sd = (beams * p * (1.0 - p)).sqrt(); // ≈ 72 of ≈ 5,400
+    assert!(
+        (spurious - beams * p).abs() < 4.0 * sd,
+        "{spurious} of {beams}"
+    );
+    // Uniform on [0.1, 10]: mean 5.05, standard error 9.9 / sqrt(12 N) ≈ 0.04.
+    let mean = sum / spurious;
+    assert!(
+        (mean - 5.05).abs() < 4.0 * 9.9 / (12.0 * spurious).sqrt(),
+        "mean {mean}"
+    );
+
+    // A dark wall (2 %, seen up to 13.42 m): the beams lost beyond it may be spurious,
+    // labelled as no return though their true range is finite; the others are exact.
+    let sensor = SensorConfig {
+        range_at_10pct: 30.0,
+        ..sensor
+    };
+    let limit = 30.0 * 0.2_f64.sqrt();
+    let frames = run(sensor, vec![wall(10.0, Some(0.02))], 8.0);
+    let (mut lost, mut spurious) = (0.0, 0.0);
+    for frame in &frames {
+        let truth = &frame.truth.beams;
+        for (i, &range) in frame.scan.ranges.iter().enumerate() {
+            let d = truth.true_range[i] as f64;
+            if d < limit - 0.01 {
+                assert!(
+                    (range as f64 - d).abs() < 0.0051,
+                    "beam {i}: {range} at {d}"
+                );
+                assert_eq!(truth.class_id[i], sim::Class::Building.id());
+            } else if d > limit + 0.01 && d.is_finite() {
+                lost += 1.0;
+                if range.is_finite() {
+                    spurious += 1.0;
+                    assert_eq!(truth.class_id[i], sim::Class::None.id());
+                    assert_eq!(truth.instance_id[i], 0);
+                    assert!(!truth.mixed[i]);
+                }
+            }
+        }
+    }
+    let sd = (lost * p * (1.0 - p)).sqrt();
+    assert!(lost > 10_000.0, "{lost}");
+    assert!(
+        (spurious - lost * p).abs() < 4.0 * sd,
+        "{spurious} of {lost}"
+    );
+}
+
+/// `erfc(x)` for x ≥ 0 (Abramowitz & Stegun 7.1.26, absolute error below 1.5e-7).
+fn erfc(x: f64) -> f64 {
+    let t = 1.0 / (1.0 + 0.327_591_1 * x);
+    let poly = t
+        * (0.254_829_592
+            + t * (-0.284_496_736
+                + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
+    poly * (-x * x).exp()
+}
+
+#[test]
+fn lms_noise_has_heavy_tails() {
+    // A wall 4 m ahead, beams within 30°, σ = 8 mm, no correlation. With probability 0.05
+    // a beam also gets N(0, 80 mm): |error| > 5σ = 40 mm for a fraction
+    // 0.05 · P(|N(0, sqrt(σ² + τ²))| > 5σ) + 0.95 · P(|N(0, σ)| > 5σ).
+    let (sigma, p, tau) = (0.008, 0.05, 0.08);
+    let outside = |s: f64| erfc(5.0 * sigma / s / std::f64::consts::SQRT_2);
+    let expected = p * outside((sigma * sigma + tau * tau).sqrt()) + (1.0 - p) * 5.733e-7;
+    assert!((expected - 0.0309).abs() < 0.0005, "{expected}");
+    for (p, expected) in [(p, expected), (0.0, 5.733e-7)] {
+        let sensor = SensorConfig {
+            range_mode: RangeMode::Mm8,
+            ..lms_sensor(LmsNoise {
+                sigma,
+                tail_probability: p,
+                tail_sigma: tau,
+                ..quiet_lms()
+            })
+        };
+        let scans = errors_by_beam(&run(sensor, vec![wall(4.0, None)], 8.0), 0.0, 30.0);
+        let all: Vec<f64> = scans.iter().flatten().flatten().copied().collect();
+        let n = all.len() as f64;
+        let far = all.iter().filter(|e| e.abs() > 5.0 * sigma).count() as f64;
+        // Binomial: standard error sqrt(n f (1 - f)) ≈ 33 of ≈ 1,100 (n ≈ 36,000).
+        let sd = (n * expected * (1.0 - expected)).sqrt();
+        assert!(
+            (far - n * expected).abs() < 4.0 * sd + 2.0,
+            "tail {p}: {far} of {n} beyond 5σ, expected {}",
+            n * expected
+        );
+    }
+}
+
+#[test]
+fn lms_mixed_pixels_are_kept_with_their_probability() {
+    // A comb 8 m ahead before a wall at 15 m: every tooth's ends are depth edges.
+    let mut buildings = comb();
+    buildings.push(wall(15.0, None));
+    let mixed_count = |probability: f64| -> usize {
+        let sensor = SensorConfig {
+            mixed_pixels: true,
+            ..lms_sensor(LmsNoise {
+                mixed_pixel_probability: probability,
+                ..quiet_lms()
+            })
+        };
+        run(sensor, buildings.clone(), 8.0)
+            .iter()
+            .map(|f| f.truth.beams.mixed.iter().filter(|m| **m).count())
+            .sum()
+    };
+    let all = mixed_count(1.0);
+    assert!(all > 1000, "{all} mixed pixels with probability 1");
+    assert_eq!(mixed_count(0.0), 0);
+    // Each straddling footprint is kept on its own uniform draw: a binomial share of
+    // those kept at probability 1 (the same beams, the same draws otherwise).
+    let p = 0.3;
+    let kept = mixed_count(p) as f64;
+    let standard_error = (p * (1.0 - p) / all as f64).sqrt();
+    let share = kept / all as f64;
+    assert!(
+        (share - p).abs() < 4.0 * standard_error,
+        "{share} vs {p} ± {standard_error}"
+    );
 }

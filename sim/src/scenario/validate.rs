@@ -932,21 +932,19 @@ fn check_sensor(sensor: &SensorConfig, issues: &mut Issues) {
     if let Some(rate) = sensor.scan_rate_hz {
         check_scan_rate(sensor, rate, issues);
     }
-    let non_negative = [
-        ("sensor.sigma_range", sensor.sigma_range, "m"),
-        ("sensor.sigma_bearing", sensor.sigma_bearing, "rad"),
-        ("sensor.beam_divergence", sensor.beam_divergence, "rad"),
-        (
-            "sensor.mixed_pixel_min_depth",
-            sensor.mixed_pixel_min_depth,
-            "m",
-        ),
-    ];
-    for (path, value, unit) in non_negative {
-        if !(value.is_finite() && value >= 0.0) {
-            issues.push(path, format!("must be finite and >= 0 {unit}, got {value}"));
-        }
-    }
+    check_non_negative(
+        &[
+            ("sensor.sigma_range", sensor.sigma_range, " m"),
+            ("sensor.sigma_bearing", sensor.sigma_bearing, " rad"),
+            ("sensor.beam_divergence", sensor.beam_divergence, " rad"),
+            (
+                "sensor.mixed_pixel_min_depth",
+                sensor.mixed_pixel_min_depth,
+                " m",
+            ),
+        ],
+        issues,
+    );
     if !sensor.range_bias.is_finite() {
         issues.push(
             "sensor.range_bias",
@@ -976,6 +974,99 @@ fn check_sensor(sensor: &SensorConfig, issues: &mut Issues) {
             format!(
                 "must be >= 0 m and below the {:?} mode's maximum of {max_range} m, got {}",
                 sensor.range_mode, sensor.range_min
+            ),
+        );
+    }
+    check_lms_noise(sensor, issues);
+}
+
+/// Each `(path, value, unit)` finite and not negative (`unit` with its leading space, or
+/// empty for a pure number).
+fn check_non_negative(values: &[(&str, f64, &str)], issues: &mut Issues) {
+    for &(path, value, unit) in values {
+        if !(value.is_finite() && value >= 0.0) {
+            issues.push(path, format!("must be finite and >= 0{unit}, got {value}"));
+        }
+    }
+}
+
+/// The `Lms` noise model's parameters (checked whichever model is in use, so that a file
+/// stays valid when its model is switched).
+fn check_lms_noise(sensor: &SensorConfig, issues: &mut Issues) {
+    let noise = &sensor.noise;
+    check_non_negative(
+        &[
+            ("sensor.noise.sigma", noise.sigma, " m"),
+            ("sensor.noise.footprint_scale", noise.footprint_scale, ""),
+            ("sensor.noise.incidence_sigma", noise.incidence_sigma, " m"),
+            ("sensor.noise.tail_sigma", noise.tail_sigma, " m"),
+            (
+                "sensor.noise.dropout_range_exponent",
+                noise.dropout_range_exponent,
+                "",
+            ),
+        ],
+        issues,
+    );
+    let probabilities = [
+        ("sensor.noise.tail_probability", noise.tail_probability),
+        (
+            "sensor.noise.dropout_rate_at_10m",
+            noise.dropout_rate_at_10m,
+        ),
+        (
+            "sensor.noise.spurious_probability",
+            noise.spurious_probability,
+        ),
+        (
+            "sensor.noise.mixed_pixel_probability",
+            noise.mixed_pixel_probability,
+        ),
+    ];
+    for (path, p) in probabilities {
+        if !(0.0..=1.0).contains(&p) {
+            issues.push(path, format!("must be a probability in [0, 1], got {p}"));
+        }
+    }
+    let below_one = [
+        ("sensor.noise.correlation", noise.correlation),
+        (
+            "sensor.noise.dropout_persistence",
+            noise.dropout_persistence,
+        ),
+    ];
+    for (path, p) in below_one {
+        if !(0.0..1.0).contains(&p) {
+            issues.push(path, format!("must be in [0, 1), got {p}"));
+        }
+    }
+    if !(0.0..=1.0).contains(&noise.smoothing) {
+        issues.push(
+            "sensor.noise.smoothing",
+            format!("must be in [0, 1], got {}", noise.smoothing),
+        );
+    }
+    if !(0.0..std::f64::consts::FRAC_PI_2).contains(&noise.max_incidence) {
+        issues.push(
+            "sensor.noise.max_incidence",
+            format!(
+                "must be an angle in [0, pi/2) radians, got {}",
+                noise.max_incidence
+            ),
+        );
+    }
+    if !(noise.edge_dropout_factor.is_finite() && noise.edge_dropout_factor >= 1.0) {
+        issues.push(
+            "sensor.noise.edge_dropout_factor",
+            format!("must be finite and >= 1, got {}", noise.edge_dropout_factor),
+        );
+    }
+    if !(noise.spurious_max_range.is_finite() && noise.spurious_max_range > sensor.range_min) {
+        issues.push(
+            "sensor.noise.spurious_max_range",
+            format!(
+                "must be finite and above range_min ({} m), got {}",
+                sensor.range_min, noise.spurious_max_range
             ),
         );
     }

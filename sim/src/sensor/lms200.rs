@@ -17,8 +17,12 @@
 //!    one traversal ([`crate::world::static_scene::StaticScene::cast_pair`]), bounded by
 //!    the nearest object hit.
 //! 5. **Mixed pixels** at depth edges ([`crate::sensor::mixed_pixel`]).
-//! 6. **Measurement** ([`RangeModel`]) and **labels**: the labels describe the return,
-//!    i.e. the surface the cast ray hit; a lost return is labelled [`Class::None`].
+//! 6. **Measurement** ([`RangeModel`], by the configured [`crate::sensor::NoiseModel`];
+//!    the `Lms` model takes each beam's incidence and depth-edge flag from the nominal
+//!    distances of the beam and its neighbours) and **labels**: the labels describe the
+//!    return, i.e. the surface the cast ray hit; a lost return, and a
+//!    spurious return of the `Lms` model (a range with no surface behind it), is labelled
+//!    [`Class::None`] (instance 0, not moving, not mixed, no velocity).
 //!
 //! Nothing is allocated per scan but the frame itself: the scratch buffers are reused.
 
@@ -30,8 +34,8 @@ use crate::geometry::{Pose2, Vec2, wrap_angle};
 use crate::sensor::mixed_pixel::{SUB_RAYS, footprint_range, sub_ray_offset};
 use crate::sensor::noise::{BeamDraws, NoiseStreams};
 use crate::sensor::pattern::{PatternError, ScanPattern};
-use crate::sensor::range_model::RangeModel;
-use crate::sensor::{LaserScan, SensorConfig};
+use crate::sensor::range_model::{LmsSweep, RangeModel};
+use crate::sensor::{LaserScan, NoiseModel, SensorConfig};
 use crate::truth::{BeamTruth, Class, ObjectTruth, ScanTruth};
 use crate::world::Scene;
 use crate::world::objects::{ObjectMotion, point_velocity, ray_entry_rotated};
@@ -183,7 +187,10 @@ impl Lms200 {
         Ok(Lms200 {
             config: config.clone(),
             model: RangeModel::new(config),
-            noise: NoiseStreams::new(seed),
+            noise: match config.noise_model {
+                NoiseModel::Gaussian => NoiseStreams::new(seed),
+                NoiseModel::Lms => NoiseStreams::with_lms(seed),
+            },
             moving_speed_threshold,
             directions: pattern
                 .angles
@@ -601,13 +608,23 @@ impl Lms200 {
         };
         self.labelled.clear();
         self.labelled.resize(scene.objects.len(), 0);
+        let increment = self.pattern.angle_increment;
+        let min_depth = self.config.mixed_pixel_min_depth;
+        let mut sweep = LmsSweep::default();
         for (index, beam) in self.beams.iter().enumerate() {
             let mixed = self
                 .mixed
                 .get(index)
                 .copied()
                 .flatten()
-                .filter(|_| self.config.mixed_pixels);
+                .filter(|_| self.config.mixed_pixels)
+                // The `Lms` model keeps a straddling footprint's mixed range with its
+                // probability, else the beam reports the surface its ray hit.
+                .filter(|_| {
+                    self.model
+                        .lms
+                        .is_none_or(|lms| beam.draws.lms.mixed_select < lms.mixed_pixel_probability)
+                });
             let (class, instance, reflectivity) = match beam.surface {
                 Surface::None => (Class::None, 0, 0.0),
                 Surface::Static { body, .. } => scene
@@ -625,17 +642,47 @@ impl Lms200 {
                     }),
             };
             let distance = mixed.unwrap_or(beam.distance);
-            let range = if class == Class::None {
-                f32::INFINITY
-            } else {
-                self.model
-                    .measure(distance, reflectivity, beam.draws.range, beam.draws.dropout)
+            let (range, spurious) = match &self.model.lms {
+                None => {
+                    let range = if class == Class::None {
+                        f32::INFINITY
+                    } else {
+                        self.model.measure(
+                            distance,
+                            reflectivity,
+                            beam.draws.range,
+                            beam.draws.dropout,
+                        )
+                    };
+                    (range, false)
+                }
+                Some(lms) => {
+                    let (tan_incidence, edge) =
+                        neighbourhood(&self.beams, index, increment, min_depth);
+                    let distance = if class == Class::None {
+                        f64::INFINITY
+                    } else {
+                        distance
+                    };
+                    let measured = self.model.measure_lms(
+                        lms,
+                        &mut sweep,
+                        distance,
+                        reflectivity,
+                        tan_incidence,
+                        edge,
+                        &beam.draws,
+                    );
+                    (measured.range, measured.spurious)
+                }
             };
+            // A spurious return has no surface behind it: labelled as no return.
+            let returned = range.is_finite() && !spurious;
             ranges.push(range);
             truth.time_offset.push((beam.time - stamp) as f32);
             truth.true_range.push(beam.nominal_distance as f32);
-            truth.mixed.push(range.is_finite() && mixed.is_some());
-            if range.is_finite() {
+            truth.mixed.push(returned && mixed.is_some());
+            if returned {
                 if let Surface::Object(object) = beam.surface
                     && let Some(count) = self.labelled.get_mut(object)
                 {
@@ -739,6 +786,45 @@ impl Lms200 {
     }
 }
 
+/// The `Lms` model's view of beam `index`'s surroundings, from the nominal (true)
+/// distances: the tangent of its incidence angle, and whether it is next to a depth edge.
+///
+/// In polar coordinates any surface has `tan α = (dd/dθ) / d` (for a plane,
+/// `d(θ) = p / cos(θ - θn)` gives exactly `tan(θ - θn)`), estimated from the neighbours on
+/// the same surface (`Surface` value), `increment` radians apart: the central difference
+/// `|d_{i+1} - d_{i-1}| / (2 d_i Δθ)`, one-sided `|d_{i±1} - d_i| / (d_i Δθ)` with one such
+/// neighbour, 0 with none (or without a surface). The beam is next to a depth edge when a
+/// neighbour has no surface or a true distance more than `min_depth` from its own.
+///
+/// In interlaced and 0.25° scans the neighbours come from other partial scans (mirror
+/// turns): a moving sensor shifts their distances, which this reads as incidence or edges.
+fn neighbourhood(beams: &[Beam], index: usize, increment: f64, min_depth: f64) -> (f64, bool) {
+    let Some(beam) = beams.get(index) else {
+        return (0.0, false);
+    };
+    let d = beam.nominal_distance;
+    let before = index.checked_sub(1).and_then(|i| beams.get(i));
+    let after = beams.get(index + 1);
+    let edge = [before, after].into_iter().flatten().any(|n| {
+        // Written so that NaN (two infinite distances) counts as a jump.
+        let level = (n.nominal_distance - d).abs() <= min_depth;
+        n.surface == Surface::None || !level
+    });
+    if beam.surface == Surface::None || !(d.is_finite() && d > 0.0) {
+        return (0.0, edge);
+    }
+    let same = |n: Option<&Beam>| {
+        n.filter(|n| n.surface == beam.surface && n.nominal_distance.is_finite())
+            .map(|n| n.nominal_distance)
+    };
+    let tan_incidence = match (same(before), same(after)) {
+        (Some(a), Some(b)) => (b - a).abs() / (2.0 * d * increment),
+        (Some(n), None) | (None, Some(n)) => (n - d).abs() / (d * increment),
+        (None, None) => 0.0,
+    };
+    (tan_incidence, edge)
+}
+
 fn set_object_hit(beam: &mut Beam, object: usize, state: &BodyState, distance: f64) {
     let point = [
         beam.origin[0] + distance * beam.cast[0],
@@ -782,5 +868,72 @@ impl Probe {
                 rotation,
             } => ray_entry_rotated(shape, pose, *rotation, origin, direction),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Beam, Surface, neighbourhood};
+    use crate::sensor::noise::{BeamDraws, LmsDraws};
+
+    /// A beam at `distance` on `surface`.
+    fn beam(distance: f64, surface: Surface) -> Beam {
+        Beam {
+            time: 0.0,
+            origin: [0.0, 0.0],
+            nominal: [1.0, 0.0],
+            perturbation: 0.0,
+            cast: [1.0, 0.0],
+            draws: BeamDraws {
+                bearing: 0.0,
+                range: 0.0,
+                dropout: 0.0,
+                lms: LmsDraws::default(),
+            },
+            nominal_distance: distance,
+            distance,
+            surface,
+            velocity: [0.0, 0.0],
+            body_speed: 0.0,
+        }
+    }
+
+    #[test]
+    fn the_incidence_is_the_relative_slope_of_the_distances_on_one_surface() {
+        // A plane 5 m from the origin with its normal at -0.3 rad, seen at 0.02 rad steps:
+        // d(θ) = 5 / cos(θ + 0.3), incidence |θ + 0.3|.
+        let wall = Surface::Static {
+            primitive: 3,
+            body: 1,
+        };
+        let step = 0.02;
+        let d = |k: usize| 5.0 / (k as f64 * step + 0.3).cos();
+        let mut beams: Vec<Beam> = (0..6).map(|k| beam(d(k), wall)).collect();
+        // Central difference: tan(0.34) to O(Δθ²).
+        let (tan, edge) = neighbourhood(&beams, 2, step, 0.1);
+        assert!((tan - 0.34_f64.tan()).abs() < 1e-3, "{tan}");
+        assert!(!edge);
+        // The first beam has one neighbour: one-sided, tan(0.3) to first order (the error is
+        // about Δθ/2 · d''/d = 0.01 · (1 + 2 tan² 0.3) = 0.012).
+        let (tan, _) = neighbourhood(&beams, 0, step, 0.1);
+        assert!(((d(1) - d(0)) / (d(0) * step) - tan).abs() < 1e-12);
+        assert!((tan - 0.3_f64.tan()).abs() < 0.015, "{tan}");
+        // A neighbour on another surface does not count; one with none is an edge.
+        beams[3].surface = Surface::Object(0);
+        beams[1].surface = Surface::None;
+        beams[1].nominal_distance = f64::INFINITY;
+        let (tan, edge) = neighbourhood(&beams, 2, step, 0.1);
+        assert_eq!(tan, 0.0);
+        assert!(edge);
+        // A neighbour on another surface more than `min_depth` away is an edge; the one on
+        // the beam's surface gives the one-sided slope.
+        beams[3].surface = wall;
+        beams[5].nominal_distance = d(5) + 0.2;
+        beams[5].surface = Surface::Object(0);
+        let (tan, edge) = neighbourhood(&beams, 4, step, 0.1);
+        assert!(((d(4) - d(3)) / (d(4) * step) - tan).abs() < 1e-12);
+        assert!(edge);
+        // No surface: no incidence.
+        assert_eq!(neighbourhood(&beams, 1, step, 0.1).0, 0.0);
     }
 }

@@ -1,6 +1,18 @@
 //! The virtual SICK LMS200: beam geometry and timing ([`pattern`]), range modes, noise and
 //! dropouts ([`range_model`], [`noise`]), mixed pixels ([`mixed_pixel`]), and the scan
 //! itself, every beam at its own time ([`lms200`]).
+//!
+//! Two range-noise models, chosen by [`SensorConfig::noise_model`]:
+//! * [`NoiseModel::Lms`] (the default), after real LMS logs ([`LmsNoise`], calibrated
+//!   against the Intel and Freiburg 079 logs): range noise growing at oblique incidence
+//!   (the footprint spans depth), correlated from beam to beam, with heavy tails; bursty
+//!   dropouts (a Markov chain along the sweep) rising with range and near depth edges;
+//!   fewer mixed pixels than footprints straddle; spurious returns in free space.
+//! * [`NoiseModel::Gaussian`], the model before it: independent Gaussian range noise
+//!   (`sigma_range`) and independent dropouts (`dropout_probability`) on every beam.
+//!
+//! Either way a scan's output depends only on the seed and the scan number, and the
+//! `Gaussian` model draws exactly what it drew before the `Lms` model existed.
 
 mod config;
 pub mod lms200;
@@ -9,7 +21,7 @@ pub mod noise;
 pub mod pattern;
 pub mod range_model;
 
-pub use config::{RangeMode, SensorConfig};
+pub use config::{LmsNoise, NoiseModel, RangeMode, SensorConfig};
 pub use lms200::Lms200;
 pub use pattern::{PatternError, ScanPattern};
 pub use range_model::RangeModel;
