@@ -8,6 +8,13 @@ pub const DEFAULT_SCENARIO: &str = include_str!("../scenarios/default-street.ron
 /// The name under which the built-in scenario appears in messages and reports.
 pub const DEFAULT_SCENARIO_NAME: &str = "<built-in default-street.ron>";
 
+/// The built-in scene of `urbanscan calibrate-sensor` (`scenarios/sensor-hall.ron`): an
+/// indoor floor like the Radish logs', with no moving objects.
+pub const SENSOR_SCENE: &str = include_str!("../scenarios/sensor-hall.ron");
+
+/// The name under which the built-in sensor scene appears in messages.
+pub const SENSOR_SCENE_NAME: &str = "<built-in sensor-hall.ron>";
+
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -52,4 +59,13 @@ pub fn load_scenario(
     let file = load_template(path)?;
     let scenario = file.template.instantiate(overrides)?;
     Ok((scenario, file.text))
+}
+
+/// The scene of a sensor calibration: a scenario file, or for `None` the built-in
+/// [`SENSOR_SCENE`], parsed and validated with its parameters at their defaults.
+pub fn load_sensor_scene(path: Option<&Path>) -> Result<Scenario, ScenarioError> {
+    match path {
+        Some(p) => load_scenario(Some(p), &BTreeMap::new()).map(|(scenario, _)| scenario),
+        None => Template::parse(SENSOR_SCENE, SENSOR_SCENE_NAME)?.instantiate(&BTreeMap::new()),
+    }
 }

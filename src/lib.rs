@@ -16,6 +16,7 @@ pub mod dataset;
 pub mod defaults;
 pub mod eval;
 pub mod expect;
+pub mod fidelity;
 pub mod mot;
 pub mod output;
 pub mod plot;

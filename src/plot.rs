@@ -1,6 +1,7 @@
 //! Every plot, as self-contained SVG text (no fonts or system libraries needed, and the
-//! same bytes on every machine): the ROC of `run` and `eval` ([`roc_svg`]) and the
-//! heatmaps of `urbanscan sweep` ([`heatmap`]).
+//! same bytes on every machine): the ROC of `run` and `eval` ([`roc_svg`]), the
+//! heatmaps of `urbanscan sweep` ([`heatmap`]) and the line charts of
+//! `urbanscan sensor-stats` ([`lines_svg`]).
 
 use std::fmt::Write as _;
 
@@ -147,6 +148,217 @@ pub fn roc_svg(title: &str, curves: &[Curve<'_>]) -> String {
     }
     s.push_str("</svg>\n");
     s
+}
+
+/// One series of a line chart.
+pub struct Series<'a> {
+    /// Legend text.
+    pub label: &'a str,
+    /// Stroke colour (any SVG colour).
+    pub colour: &'a str,
+    /// Points `(x, y)`; a point whose `y` is not finite (or not positive on a log axis)
+    /// breaks the line.
+    pub points: &'a [(f64, f64)],
+}
+
+/// A line chart of `series` over the x range of their points: linear y, or `log_y`
+/// (decades), with the legend at the top right.
+pub fn lines_svg(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series<'_>],
+    log_y: bool,
+) -> String {
+    let (w, h) = (640.0, 440.0);
+    let (left, right, top, bottom) = (80.0, 30.0, 50.0, 60.0);
+    let (pw, ph) = (w - left - right, h - top - bottom);
+    let shown = |y: f64| y.is_finite() && (!log_y || y > 0.0);
+    let ty = |y: f64| if log_y { y.log10() } else { y };
+    let points = || {
+        series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|p| p.0.is_finite() && shown(p.1))
+    };
+    let (mut x0, mut x1) = points().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+        (a.min(p.0), b.max(p.0))
+    });
+    let (mut y0, mut y1) = points().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+        (a.min(ty(p.1)), b.max(ty(p.1)))
+    });
+    if x0.is_nan() || x1.is_nan() || x0 >= x1 {
+        (x0, x1) = (x0.min(0.0).min(x1), x0.max(1.0).max(x1 + 1.0));
+    }
+    // The x axis from tick to tick, about five of a round step apart.
+    let x_step = nice_step((x1 - x0) / 5.0);
+    (x0, x1) = (
+        (x0 / x_step).floor() * x_step,
+        (x1 / x_step).ceil() * x_step,
+    );
+    if !(y0.is_finite() && y1.is_finite()) {
+        (y0, y1) = (0.0, 1.0);
+    }
+    if log_y {
+        (y0, y1) = (y0.floor(), y1.ceil().max(y0.floor() + 1.0));
+    } else {
+        let pad = 0.05 * (y1 - y0).max(1e-9);
+        (y0, y1) = (y0.min(0.0) - pad, y1 + pad);
+    }
+    let x = |v: f64| left + (v - x0) / (x1 - x0) * pw;
+    let y = |v: f64| top + (1.0 - (ty(v) - y0) / (y1 - y0)) * ph;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif">"#
+    );
+    let _ = writeln!(s, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
+    let _ = writeln!(
+        s,
+        r#"<text x="{:.1}" y="28" font-size="17" text-anchor="middle">{}</text>"#,
+        left + pw / 2.0,
+        xml(title)
+    );
+    let x_ticks = ((x1 - x0) / x_step).round() as i32;
+    for i in 0..=x_ticks {
+        let v = x0 + x_step * f64::from(i);
+        let _ = writeln!(
+            s,
+            r##"<line x1="{:.1}" y1="{top}" x2="{:.1}" y2="{:.1}" stroke="#e8e8e8"/><text x="{:.1}" y="{:.1}" font-size="12" text-anchor="middle">{}</text>"##,
+            x(v),
+            x(v),
+            top + ph,
+            x(v),
+            top + ph + 18.0,
+            tick(v, 10.0 * x_step)
+        );
+    }
+    let rows: Vec<f64> = if log_y {
+        (y0 as i32..=y1 as i32).map(f64::from).collect()
+    } else {
+        (0..=6)
+            .map(|i| y0 + (y1 - y0) * f64::from(i) / 6.0)
+            .collect()
+    };
+    for v in rows {
+        let (py, label) = if log_y {
+            (top + (1.0 - (v - y0) / (y1 - y0)) * ph, format!("1e{v}"))
+        } else {
+            (y(v), tick(v, y1 - y0))
+        };
+        let _ = writeln!(
+            s,
+            r##"<line x1="{left}" y1="{py:.1}" x2="{:.1}" y2="{py:.1}" stroke="#e8e8e8"/><text x="{:.1}" y="{:.1}" font-size="12" text-anchor="end">{label}</text>"##,
+            left + pw,
+            left - 8.0,
+            py + 4.0
+        );
+    }
+    let _ = writeln!(
+        s,
+        r#"<rect x="{left}" y="{top}" width="{pw}" height="{ph}" fill="none" stroke="black"/>"#
+    );
+    let _ = writeln!(
+        s,
+        r#"<text x="{:.1}" y="{:.1}" font-size="14" text-anchor="middle">{}</text>"#,
+        left + pw / 2.0,
+        h - 18.0,
+        xml(x_label)
+    );
+    let _ = writeln!(
+        s,
+        r#"<text x="20" y="{:.1}" font-size="14" text-anchor="middle" transform="rotate(-90 20 {:.1})">{}</text>"#,
+        top + ph / 2.0,
+        top + ph / 2.0,
+        xml(y_label)
+    );
+    // The legend's backing, so that the lines behind it do not cross its text.
+    let widest = series
+        .iter()
+        .map(|s| s.label.chars().count())
+        .max()
+        .unwrap_or(0);
+    let legend_width = 7.0 * widest as f64 + 60.0;
+    let legend_height = 20.0 * series.len() as f64 + 8.0;
+    let mut legend = format!(
+        r#"<rect x="{:.1}" y="{:.1}" width="{legend_width:.1}" height="{legend_height:.1}" fill="white" fill-opacity="0.85"/>"#,
+        left + pw - legend_width - 2.0,
+        top + 6.0
+    );
+    legend.push('\n');
+    for (k, series) in series.iter().enumerate() {
+        let mut run: Vec<String> = Vec::new();
+        let flush = |run: &mut Vec<String>, s: &mut String| {
+            if run.len() > 1 {
+                let _ = writeln!(
+                    s,
+                    r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="2"/>"#,
+                    run.join(" "),
+                    series.colour
+                );
+            }
+            run.clear();
+        };
+        for &(px, py) in series.points {
+            if px.is_finite() && shown(py) {
+                run.push(format!("{:.2},{:.2}", x(px), y(py)));
+            } else {
+                flush(&mut run, &mut s);
+            }
+        }
+        flush(&mut run, &mut s);
+        let ly = top + 18.0 + 20.0 * k as f64;
+        let _ = writeln!(
+            legend,
+            r#"<line x1="{:.1}" y1="{ly:.1}" x2="{:.1}" y2="{ly:.1}" stroke="{}" stroke-width="3"/><text x="{:.1}" y="{:.1}" font-size="13" text-anchor="end">{}</text>"#,
+            left + pw - 40.0,
+            left + pw - 10.0,
+            series.colour,
+            left + pw - 48.0,
+            ly + 4.0,
+            xml(series.label)
+        );
+    }
+    s.push_str(&legend);
+    s.push_str("</svg>\n");
+    s
+}
+
+/// The round step (1, 2 or 5 times a power of ten) at or above `raw` (> 0; else 1).
+fn nice_step(raw: f64) -> f64 {
+    if !(raw.is_finite() && raw > 0.0) {
+        return 1.0;
+    }
+    let power = 10f64.powf(raw.log10().floor());
+    [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .map(|m| m * power)
+        .find(|step| *step >= raw * (1.0 - 1e-9))
+        .unwrap_or(10.0 * power)
+}
+
+/// A tick label of `v` on an axis spanning `span`: as many decimals as the span needs.
+fn tick(v: f64, span: f64) -> String {
+    let decimals = if span >= 10.0 {
+        0
+    } else if span >= 1.0 {
+        1
+    } else if span >= 0.1 {
+        2
+    } else {
+        3
+    };
+    let text = format!("{v:.decimals$}");
+    // No "-0.0".
+    if text
+        .trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        text.trim_start_matches('-').to_owned()
+    } else {
+        text
+    }
 }
 
 /// Colour of a value in [0, 1] (dark blue to yellow, viridis-like), or grey for none.
@@ -358,4 +570,47 @@ pub fn heatmap(
     }
     s.push_str("</svg>\n");
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn steps_are_round() {
+        assert_eq!(nice_step(0.8), 1.0);
+        assert_eq!(nice_step(39.0), 50.0);
+        assert_eq!(nice_step(0.11), 0.2);
+        assert_eq!(nice_step(2.0), 2.0);
+        assert_eq!(nice_step(f64::NAN), 1.0);
+    }
+
+    #[test]
+    fn a_missing_point_breaks_the_line_and_a_log_axis_skips_zeros() {
+        let points = [
+            (1.0, 1.0),
+            (2.0, 2.0),
+            (3.0, f64::NAN),
+            (4.0, 3.0),
+            (5.0, 4.0),
+        ];
+        let series = [Series {
+            label: "a <b>",
+            colour: "red",
+            points: &points,
+        }];
+        let svg = lines_svg("t", "x", "y", &series, false);
+        assert_eq!(svg.matches("<polyline").count(), 2);
+        assert!(svg.contains("a &lt;b&gt;"));
+        let zeros = [(1.0, 1.0), (2.0, 0.0), (3.0, 10.0), (4.0, 100.0)];
+        let series = [Series {
+            label: "log",
+            colour: "blue",
+            points: &zeros,
+        }];
+        let svg = lines_svg("t", "x", "y", &series, true);
+        // The zero breaks the line; the one point before it draws none.
+        assert_eq!(svg.matches("<polyline").count(), 1);
+        assert!(svg.contains(">1e0<") && svg.contains(">1e2<"));
+    }
 }

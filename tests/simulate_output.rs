@@ -64,6 +64,20 @@ fn parquet_read_back_by_pyarrow_matches_the_simulator() {
     let expected: usize = frames.iter().map(|f| f.truth.objects.len()).sum();
     assert_eq!(objects as usize, expected);
     assert_eq!(summary["classes"]["6"], "car");
+    // The spurious returns of the default (Lms) sensor: a range, no surface.
+    let spurious: usize = frames
+        .iter()
+        .map(|f| {
+            f.scan
+                .ranges
+                .iter()
+                .zip(&f.truth.beams.class_id)
+                .filter(|(r, c)| r.is_finite() && **c == 0)
+                .count()
+        })
+        .sum();
+    assert!(spurious > 0, "the street's open sky gives spurious returns");
+    assert_eq!(summary["spurious"].as_u64().unwrap() as usize, spurious);
 }
 
 #[test]

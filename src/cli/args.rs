@@ -236,6 +236,16 @@ fn parse_pair<T: std::str::FromStr>(
     Ok((a, b))
 }
 
+/// `calibrate-sensor --duration`: simulated seconds per round, finite, in (0, 3600].
+pub fn parse_calibration_seconds(text: &str) -> Result<f64, String> {
+    let bad = |reason: &str| invalid("--duration", text, reason);
+    let value: f64 = text.trim().parse().map_err(|_| bad("is not a number"))?;
+    if !(value > 0.0 && value <= 3600.0) {
+        return Err(bad("must be more than 0 and at most 3600 seconds"));
+    }
+    Ok(value)
+}
+
 /// `--seeds A..B` of `dataset` and `eval` (B excluded, B > A).
 pub fn parse_seed_range(text: &str) -> Result<Range<u64>, String> {
     let (a, b) = parse_pair("--seeds", text, "..", ("A..B (B excluded)", "A", "B"))?;

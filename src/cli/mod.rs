@@ -10,6 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 pub mod args;
 pub mod bench;
+pub mod calibrate_sensor;
 pub mod check;
 pub mod dataset;
 pub mod detect;
@@ -17,6 +18,7 @@ pub mod eval;
 pub mod generate;
 pub mod import_osm;
 pub mod run;
+pub mod sensor_stats;
 pub mod signals;
 pub mod simulate;
 pub mod sweep;
@@ -68,6 +70,14 @@ pub enum Command {
     ImportOsm(import_osm::ImportOsmArgs),
     /// Measure throughput on this machine (reference city, one thread each).
     Bench(bench::BenchArgs),
+    /// The noise statistics of a laser recording (CARMEN, JSON lines, MCAP) or of a
+    /// simulated scans.parquet: planar-segment residuals by range and incidence, tails,
+    /// autocorrelation, mixed points, dropouts, isolated returns, the quantisation step.
+    SensorStats(sensor_stats::SensorStatsArgs),
+    /// Fit the sensor's noise model to a recording of your scanner: simulate a scene
+    /// (default: a built-in indoor floor), match the sensor-stats of the recording, and
+    /// write the fitted `sensor` block (RON) to paste into scenarios.
+    CalibrateSensor(calibrate_sensor::CalibrateSensorArgs),
 }
 
 /// Runs one command.
@@ -84,6 +94,8 @@ pub fn dispatch(command: Command) -> Result<(), Failure> {
         Command::Generate(args) => Ok(generate::run(args)?),
         Command::ImportOsm(args) => Ok(import_osm::run(args)?),
         Command::Bench(args) => Ok(bench::run(args)?),
+        Command::SensorStats(args) => Ok(sensor_stats::run(args)?),
+        Command::CalibrateSensor(args) => Ok(calibrate_sensor::run(args)?),
     }
 }
 

@@ -51,6 +51,8 @@ def main(d):
         fail(f"objects rows {objects.num_rows} != manifest object_rows {manifest['object_rows']}")
     rows = scans.to_pylist()
     beams = manifest["sensor"]["beams"]
+    config = manifest["sensor"]["config"]
+    spurious = 0
     frames = []
     for i, r in enumerate(rows):
         if r["frame"] != i:
@@ -62,7 +64,16 @@ def main(d):
             if cls == 0 and inst != 0:
                 fail(f"row {i} beam {j}: class 0 with instance {inst}")
             if cls == 0 and not math.isinf(rng):
-                fail(f"row {i} beam {j}: no surface but range {rng}")
+                # Only a spurious return of the Lms noise model has a range and no
+                # surface: within [range_min, spurious_max_range], never mixed or moving.
+                if config["noise_model"] != "Lms":
+                    fail(f"row {i} beam {j}: no surface but range {rng}")
+                top = config["noise"]["spurious_max_range"] + 0.01
+                if not (config["range_min"] - 0.01 <= rng <= top):
+                    fail(f"row {i} beam {j}: spurious range {rng} outside its interval")
+                if r["mixed"][j] or r["moving"][j]:
+                    fail(f"row {i} beam {j}: a spurious return labelled mixed or moving")
+                spurious += 1
         frames.append({
             "frame": r["frame"],
             "stamp": r["stamp"],
@@ -79,6 +90,7 @@ def main(d):
             fail(f"object {o['instance_id']} frame {o['frame']}: visible_fraction {o['visible_fraction']}")
     print(json.dumps({
         "frames": frames,
+        "spurious": spurious,
         "objects_per_frame": {str(k): v for k, v in sorted(per_frame_objects.items())},
         "classes": manifest["classes"],
     }))
