@@ -91,6 +91,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     config.global_alignment.enabled = false;
                     config.failure.enabled = false;
                 }
+                // CYCLE=0: no convergence on a two-state cycle (the paper's iteration)
+                if std::env::var("CYCLE").is_ok_and(|c| c == "0") {
+                    config.cycle_convergence = false;
+                }
                 // RDEG=degeneracy_relative_threshold
                 if let Some(r) = std::env::var("RDEG").ok().and_then(|d| d.parse().ok()) {
                     config.degeneracy_relative_threshold = r;

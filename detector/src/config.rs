@@ -86,6 +86,7 @@ impl DetectorConfig {
                 max_iterations: 50,
                 translation_epsilon: 1e-4,
                 rotation_epsilon: 1e-4,
+                cycle_convergence: false,
                 max_correspondence_distance: 1.0,
                 min_correspondence_distance: 0.1,
                 outlier_median_factor: 3.0,
@@ -304,6 +305,17 @@ pub struct RegistrationConfig {
     pub translation_epsilon: f64,
     /// ...and the rotation by less than this, radians.
     pub rotation_epsilon: f64,
+    /// Also converged when the estimate comes back to within the epsilons of where it was
+    /// two iterations before, by steps of at most three epsilons (beyond the paper). A
+    /// nearest-neighbour pairing that flips between two sets makes ICP step back and forth
+    /// by the same amount until the iteration cap, and the settled estimate was then
+    /// reported as a failure. With this rule the estimate is the midpoint of the two states.
+    /// Measured on `head-on-cyclist` with the calibrated sensor: without it, ICP from a
+    /// good prior cycled by ±0.12 mm to the cap in 19 scans. Each of those scans was
+    /// re-acquired as a failure, and one re-acquisition took a 1.4 m jump along the
+    /// alley, which the held prior then kept for 3 s (registration p95 0.527 m, 0.037 m
+    /// with it). Default on; off in the paper preset.
+    pub cycle_convergence: bool,
     /// Correspondences farther apart than this are always rejected, metres.
     pub max_correspondence_distance: f64,
     /// The adaptive outlier gate never goes below this, metres.
@@ -557,6 +569,7 @@ impl Default for RegistrationConfig {
             max_iterations: 50,
             translation_epsilon: 1e-4,
             rotation_epsilon: 1e-4,
+            cycle_convergence: true,
             max_correspondence_distance: 1.0,
             min_correspondence_distance: 0.1,
             outlier_median_factor: 3.0,

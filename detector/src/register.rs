@@ -44,6 +44,11 @@
 //!   eigenvectors whose eigenvalue is below `degeneracy_eigenvalue_threshold`, so the
 //!   estimate keeps the initial guess's component where the geometry says nothing (along a
 //!   street's facades), instead of drifting to zero motion.
+//! * **Convergence on a two-state cycle** (`cycle_convergence`): when the estimate comes
+//!   back to within the epsilons of where it was two iterations before, by steps of at
+//!   most three epsilons, a nearest-neighbour pairing is flipping back and forth; the
+//!   iteration stops there, converged, at the midpoint of the two states. The paper's rule
+//!   ran such a settled estimate to the iteration cap and reported it unconverged.
 //! * **Normals of surfaces at grazing angles**: the neighbour distance limit grows with range
 //!   (`normal_range_factor`), so that returns metres apart far down a facade still get a
 //!   normal (a thin fit only) and are not left to point-to-point residuals, which favour zero
@@ -787,6 +792,8 @@ fn icp_pairs(
     let mut statistics = InlierStatistics::default();
     let mut kept: Vec<Pair> = Vec::new();
     let mut candidates: Vec<Pair> = Vec::new();
+    // The estimate before the last iteration, for `cycle_convergence`.
+    let mut previous: Option<Pose2> = None;
     while iterations < config.max_iterations {
         iterations += 1;
         pairs.clear();
@@ -846,15 +853,38 @@ fn icp_pairs(
         let Some(update) = update.filter(Pose2::is_finite) else {
             break;
         };
+        let two_back = previous;
+        previous = Some(estimate);
         estimate = update.compose(&estimate);
         // Converged only once the outlier gate has tightened fully (or tightening would
         // reject nothing): with a wide gate a small update may just be a compromise
         // between good and bad pairs.
-        if update.translation_norm() < config.translation_epsilon
-            && update.theta.abs() < config.rotation_epsilon
-            && (gate_settled
-                || gate_floor(config, gate_start, iterations) <= config.min_correspondence_distance)
+        let settled = gate_settled
+            || gate_floor(config, gate_start, iterations) <= config.min_correspondence_distance;
+        let small = |step: &Pose2| {
+            step.translation_norm() < config.translation_epsilon
+                && step.theta.abs() < config.rotation_epsilon
+        };
+        if small(&update) && settled {
+            converged = true;
+            break;
+        }
+        // A two-state cycle: back where it was two iterations ago. Its midpoint.
+        if config.cycle_convergence
+            && settled
+            && let (Some(previous), Some(two_back)) = (previous, two_back)
+            && small(&Pose2::relative(&two_back, &estimate))
+            && update.translation_norm() < CYCLE_MAX_STEP * config.translation_epsilon
+            && update.theta.abs() < CYCLE_MAX_STEP * config.rotation_epsilon
         {
+            let midpoint = Pose2::new(
+                0.5 * (previous.x + estimate.x),
+                0.5 * (previous.y + estimate.y),
+                previous.theta + 0.5 * wrap_angle(estimate.theta - previous.theta),
+            );
+            if midpoint.is_finite() {
+                estimate = midpoint;
+            }
             converged = true;
             break;
         }
@@ -874,6 +904,12 @@ fn icp_pairs(
     };
     (registration, candidates)
 }
+
+/// Largest step of a two-state cycle that counts as converged
+/// ([`RegistrationConfig::cycle_convergence`]), in translation and rotation epsilons: a
+/// cycle of a few epsilons is a settled estimate; a wider one is two pairings of similar
+/// cost far apart, which stays a non-convergence for the failure check to examine.
+const CYCLE_MAX_STEP: f64 = 3.0;
 
 /// The eigenvalue below which a direction counts as unconstrained, for `pairs` pairs.
 fn degeneracy_threshold(config: &RegistrationConfig, pairs: usize) -> f64 {

@@ -532,3 +532,109 @@ fn posts_along_the_kerb_outvote_a_car_the_prior_followed() {
     let pulled = estimate(&off).previous_from_current;
     assert!(pulled.x < truth.x - 0.1, "{pulled:?}");
 }
+
+/// The two scans of `tests/data/head-on-cyclist-cycle.txt` (scans 28 and 29 of
+/// `scenarios/head-on-cyclist.ron` under the calibrated sensor: the ego drives 0.112 m
+/// between them along a bare alley, a cyclist comes head-on) and the constant-velocity
+/// guess the detector registered them from.
+fn cycling_pair() -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
+    let text = include_str!("data/head-on-cyclist-cycle.txt");
+    let mut lines = text.lines();
+    let header: Vec<f64> = lines
+        .next()
+        .unwrap()
+        .split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let scan = |line: &str| {
+        let scan = Scan {
+            angle_min: header[0],
+            angle_increment: header[1],
+            range_min: header[2],
+            range_max: header[3],
+            ranges: line
+                .split_whitespace()
+                .map(|v| v.parse().unwrap())
+                .collect(),
+            ..Scan::default()
+        };
+        assert_eq!(scan.ranges.len(), 361);
+        points_of(&scan)
+    };
+    let previous = scan(lines.next().unwrap());
+    let current = scan(lines.next().unwrap());
+    (previous, current)
+}
+
+#[test]
+fn icp_that_steps_back_and_forth_between_two_pairings_has_converged() {
+    let (previous, current) = cycling_pair();
+    let truth = Pose2::new(0.112, 0.0, 0.0);
+    let guess = Pose2::new(0.101, 0.003, -0.0005);
+    let cycling = RegistrationConfig {
+        cycle_convergence: false,
+        ..RegistrationConfig::default()
+    };
+    let reference = ReferenceScan::new(&previous, &cycling);
+    // The paper's stopping rule: a nearest-neighbour pairing flips every iteration, the
+    // estimate steps ±0.12 mm (just over the 0.1 mm epsilon) to the iteration cap, and the
+    // settled estimate counts as a failure to re-acquire.
+    let capped = detector::register::register_with_hold(
+        &reference,
+        &current,
+        guess,
+        0.1,
+        None,
+        &RegistrationConfig {
+            failure: detector::config::FailureConfig {
+                enabled: false,
+                ..Default::default()
+            },
+            ..cycling.clone()
+        },
+    )
+    .unwrap();
+    assert!(!capped.converged, "{capped:?}");
+    assert_eq!(capped.iterations, cycling.max_iterations, "{capped:?}");
+    // Back where it was two iterations before: converged, at the midpoint, on the truth.
+    let config = RegistrationConfig::default();
+    assert!(config.cycle_convergence);
+    let settled = detector::register::register_with_hold(
+        &reference,
+        &current,
+        guess,
+        0.1,
+        None,
+        &RegistrationConfig {
+            failure: detector::config::FailureConfig {
+                enabled: false,
+                ..Default::default()
+            },
+            ..config.clone()
+        },
+    )
+    .unwrap();
+    assert!(settled.converged, "{settled:?}");
+    assert!(settled.iterations < config.max_iterations, "{settled:?}");
+    let moved = translation_error(
+        &settled.previous_from_current,
+        &capped.previous_from_current,
+    );
+    assert!(moved < 2e-4, "{settled:?} against {capped:?}");
+    assert!(
+        translation_error(&settled.previous_from_current, &truth) < 0.02,
+        "{settled:?}"
+    );
+    // With failure detection (the default), the capped registration was re-acquired by
+    // the global alignment, which here took a 1.4 m jump along the alley; the converged
+    // one is kept.
+    let default = register_with_prior(&reference, &current, guess, 0.1, &config).unwrap();
+    assert!(
+        default.converged && !default.global_alignment,
+        "{default:?}"
+    );
+    assert!(
+        translation_error(&default.previous_from_current, &truth) < 0.02,
+        "{default:?}"
+    );
+}
