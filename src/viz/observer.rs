@@ -22,7 +22,8 @@ use super::widths::{self, ui};
 use crate::run::{FrameObserver, RegistrationError};
 use crate::score::{Counts, FrameScore};
 
-/// A [`FrameObserver`] that records a simulated run (see the module documentation).
+/// The logging thread's state: it records each frame of a simulated run that the
+/// [`RerunObserver`] queued (see the module documentation).
 pub(super) struct RunLogger {
     pub(super) recorder: Recorder,
     pub(super) ego: EgoShape,
