@@ -576,44 +576,28 @@ fn icp_that_steps_back_and_forth_between_two_pairings_has_converged() {
         ..RegistrationConfig::default()
     };
     let reference = ReferenceScan::new(&previous, &cycling);
-    // The paper's stopping rule: a nearest-neighbour pairing flips every iteration, the
-    // estimate steps ±0.12 mm (just over the 0.1 mm epsilon) to the iteration cap, and the
-    // settled estimate counts as a failure to re-acquire.
-    let capped = detector::register::register_with_hold(
-        &reference,
-        &current,
-        guess,
-        0.1,
-        None,
-        &RegistrationConfig {
-            failure: detector::config::FailureConfig {
-                enabled: false,
-                ..Default::default()
-            },
-            ..cycling.clone()
-        },
-    )
-    .unwrap();
-    assert!(!capped.converged, "{capped:?}");
-    assert_eq!(capped.iterations, cycling.max_iterations, "{capped:?}");
-    // Back where it was two iterations before: converged, at the midpoint, on the truth.
-    let config = RegistrationConfig::default();
-    assert!(config.cycle_convergence);
-    let settled = detector::register::register_with_hold(
-        &reference,
-        &current,
-        guess,
-        0.1,
-        None,
-        &RegistrationConfig {
+    // ICP alone (no failure check), from the guess with a 0.1 m expected error.
+    let icp_alone = |config: &RegistrationConfig| {
+        let config = RegistrationConfig {
             failure: detector::config::FailureConfig {
                 enabled: false,
                 ..Default::default()
             },
             ..config.clone()
-        },
-    )
-    .unwrap();
+        };
+        detector::register::register_with_hold(&reference, &current, guess, 0.1, None, &config)
+            .unwrap()
+    };
+    // The paper's stopping rule: a nearest-neighbour pairing flips every iteration, the
+    // estimate steps ±0.12 mm (just over the 0.1 mm epsilon) to the iteration cap, and the
+    // settled estimate counts as a failure to re-acquire.
+    let capped = icp_alone(&cycling);
+    assert!(!capped.converged, "{capped:?}");
+    assert_eq!(capped.iterations, cycling.max_iterations, "{capped:?}");
+    // Back where it was two iterations before: converged, at the midpoint, on the truth.
+    let config = RegistrationConfig::default();
+    assert!(config.cycle_convergence);
+    let settled = icp_alone(&config);
     assert!(settled.converged, "{settled:?}");
     assert!(settled.iterations < config.max_iterations, "{settled:?}");
     let moved = translation_error(
@@ -625,9 +609,11 @@ fn icp_that_steps_back_and_forth_between_two_pairings_has_converged() {
         translation_error(&settled.previous_from_current, &truth) < 0.02,
         "{settled:?}"
     );
-    // With failure detection (the default), the capped registration was re-acquired by
-    // the global alignment, which here took a 1.4 m jump along the alley; the converged
-    // one is kept.
+    // With failure detection (the default), the capped registration is re-acquired by
+    // the global alignment (in the detector's run, a 1.4 m jump along the alley); the
+    // converged one is kept.
+    let reacquired = register_with_prior(&reference, &current, guess, 0.1, &cycling).unwrap();
+    assert!(reacquired.global_alignment, "{reacquired:?}");
     let default = register_with_prior(&reference, &current, guess, 0.1, &config).unwrap();
     assert!(
         default.converged && !default.global_alignment,
