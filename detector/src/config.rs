@@ -61,6 +61,48 @@ pub struct DetectorConfig {
     /// Free-space evidence of motion, weighing the tracker's motion score
     /// ([`crate::freespace`]).
     pub free_space: FreeSpaceConfig,
+    /// Mixed pixels at depth edges, left out of clustering ([`crate::mixed`], beyond the
+    /// paper).
+    pub mixed_pixels: MixedPixelConfig,
+}
+
+/// Mixed pixels at depth edges ([`crate::mixed`]): the returns found are registered but
+/// not clustered.
+///
+/// Measured with the calibrated sensor (`urbanscan run` on the 15 shipped scenarios,
+/// probabilistic detector, off → on): mean AUC 0.9587 → 0.9603, TPR 0.8827 → 0.8848,
+/// FPR 0.0214 → 0.0203. `pacing-walkers` gains most (AUC 0.869 → 0.889, TPR 0.753 →
+/// 0.790): a phantom return between a walker and the wall behind widened the walker's
+/// cluster and moved its mean. The registration p95 moves by at most 0.2 mm (through
+/// `registration.exclude_moving`, which uses the clusters). Leaving the returns out of
+/// registration as well gains a little more on the scenarios (0.9609), but it costs pairs
+/// on the Radish logs (acapulco without a prior 88.3 → 87.7 %, aces 90.9 → 90.4 %).
+/// Against the simulator's truth, with the defaults, 75 % of the returns found on the
+/// default street are mixed pixels (87 % in `pacing-walkers`, 37 % in `crowded-plaza`,
+/// where one leg between another and the background looks the same), and a third of the
+/// mixed pixels are found: the rest are not between their neighbours, or have no return
+/// on one side.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MixedPixelConfig {
+    /// Use it. Default on; off in the paper preset.
+    pub enabled: bool,
+    /// A return is mixed only when at least this far in range from both its neighbours,
+    /// metres. Default 0.3 m (well above the LMS200's range noise).
+    pub min_gap: f64,
+    /// ...and when each neighbour's own step to the next return on its side is at most
+    /// this fraction of the smaller gap, in [0, 1]. Default 0.25.
+    pub max_neighbour_ratio: f64,
+}
+
+impl Default for MixedPixelConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            min_gap: 0.3,
+            max_neighbour_ratio: 0.25,
+        }
+    }
 }
 
 /// The named detector presets ([`DetectorConfig::preset`]).
@@ -212,6 +254,11 @@ impl DetectorConfig {
                 margin_per_metre: 0.02,
                 evidence_rate: 0.3,
                 min_evidence: 0.2,
+            },
+            mixed_pixels: MixedPixelConfig {
+                enabled: false,
+                min_gap: 0.3,
+                max_neighbour_ratio: 0.25,
             },
         }
     }
@@ -1358,6 +1405,11 @@ impl DetectorConfig {
         positive(
             "segmentation.distance_threshold",
             self.segmentation.distance_threshold,
+        )?;
+        non_negative("mixed_pixels.min_gap", self.mixed_pixels.min_gap)?;
+        unit_interval(
+            "mixed_pixels.max_neighbour_ratio",
+            self.mixed_pixels.max_neighbour_ratio,
         )?;
         if let Some(incidence) = self.segmentation.breakpoint_incidence
             && !(incidence > 0.0 && incidence < std::f64::consts::FRAC_PI_2)

@@ -63,6 +63,7 @@ pub mod freespace;
 pub mod gate;
 pub mod gaussian;
 pub mod integrate;
+pub mod mixed;
 pub mod occlude;
 pub mod pipeline;
 pub mod register;

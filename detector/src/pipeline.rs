@@ -202,6 +202,10 @@ impl Detector {
 
         // Valid returns and their eq. 1 covariances, in this scan's sensor frame.
         let mut returns = scan.returns();
+        // Mixed pixels at depth edges ([`crate::mixed`]) are registered (ICP's outlier gate
+        // copes with them, and on the Radish logs leaving them out costs a few pairs) but
+        // not clustered: next to an object they would widen it and move its mean.
+        let mixed = crate::mixed::mixed_pixels(&returns, &config.mixed_pixels);
         let odometry = scan.odometry.filter(Pose2::is_finite);
         let previous_stamp = self.last_stamp.replace(scan.stamp);
         if config.registration.deskew
@@ -212,8 +216,14 @@ impl Detector {
             deskew(&mut returns, scan, scan.stamp - previous_stamp, &motion);
         }
         let points: Vec<[f64; 2]> = returns.iter().map(|r| r.point_in_sensor).collect();
-        let covs = returns
-            .iter()
+        let clustered = || {
+            returns
+                .iter()
+                .zip(&mixed)
+                .filter(|(_, mixed)| !**mixed)
+                .map(|(r, _)| r)
+        };
+        let covs = clustered()
             .map(|r| {
                 return_covariance(
                     r.range,
@@ -314,8 +324,10 @@ impl Detector {
         }
         self.buffer.push(
             BufferedScan {
-                beams: returns.iter().map(|r| r.beam).collect(),
-                points_in_sensor: points.iter().map(|p| Vector2::new(p[0], p[1])).collect(),
+                beams: clustered().map(|r| r.beam).collect(),
+                points_in_sensor: clustered()
+                    .map(|r| Vector2::new(r.point_in_sensor[0], r.point_in_sensor[1]))
+                    .collect(),
                 covs_in_sensor: covs,
                 odometry,
             },
