@@ -110,6 +110,14 @@ fn value_errors_name_the_file_and_the_line_of_the_field() {
             "(\n free_space: (baselines: [1,\n 65]),\n)",
             "my.ron:2: config field `free_space.baselines` = [1, 65]",
         ),
+        (
+            "(\n  mixed_pixels: (\n    max_neighbour_ratio: 1.5,\n  ),\n)",
+            "my.ron:3: config field `mixed_pixels.max_neighbour_ratio` = 1.5: must be between 0 and 1",
+        ),
+        (
+            "(mixed_pixels: (min_gap: -0.1))",
+            "my.ron:1: config field `mixed_pixels.min_gap` = -0.1: must be finite and not negative",
+        ),
     ];
     for (text, expected) in cases {
         let error = DetectorConfig::from_ron_str(text, "my.ron").unwrap_err();
